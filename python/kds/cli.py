@@ -1,0 +1,59 @@
+"""The ``kds`` command line."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from kds.errors import KdsError
+from kds.vehicle import SUSPENSIONS, Vehicle
+
+
+def _vehicles(args: argparse.Namespace) -> list[Vehicle]:
+    if args.toml:
+        base = Vehicle.from_toml(args.toml)
+        names = [base.suspension] if args.suspension == "both" else [args.suspension]
+        return [base if n == base.suspension else base.replace(suspension=n) for n in names]
+    names = list(SUSPENSIONS) if args.suspension == "both" else [args.suspension]
+    return [Vehicle.paper(n) for n in names]
+
+
+def _spectrum(args: argparse.Namespace) -> int:
+    for vehicle in _vehicles(args):
+        lam = vehicle.linearize().eigenvalues()
+        print(f"{vehicle.suspension} vehicle: {vehicle.n_states} states, linear spectrum")
+        print(f"  {'f (Hz)':>10}  {'zeta':>8}  {'Re (1/s)':>12}  {'Im (1/s)':>12}")
+        for value in lam:
+            if value.imag < 0:
+                continue
+            magnitude = abs(value)
+            zeta = -value.real / magnitude if magnitude > 0 else float("nan")
+            f_hz = magnitude / (2 * np.pi) if value.imag > 0 else 0.0
+            print(f"  {f_hz:10.3f}  {zeta:8.4f}  {value.real:12.4g}  {value.imag:12.4g}")
+        print()
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="kds", description=__doc__)
+    sub = parser.add_subparsers(dest="command", required=True)
+    spectrum = sub.add_parser("spectrum", help="eigenvalues of the linear model: f (Hz) and damping ratio")
+    spectrum.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
+    spectrum.add_argument("--toml", help="vehicle file (default: the paper preset)")
+    spectrum.set_defaults(run=_spectrum)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.run(args))
+    except KdsError as exc:
+        print(f"kds: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

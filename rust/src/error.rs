@@ -1,0 +1,35 @@
+//! The one error type of the core. Every variant names the culprit (parameter or state),
+//! its value and the limit it broke, so a user can act on the message alone.
+
+use thiserror::Error;
+
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum KdsError {
+    /// A vehicle parameter is out of its physical range (or not finite).
+    #[error("{name} {reason}, got {value:e}")]
+    InvalidParameter {
+        name: String,
+        value: f64,
+        reason: String,
+    },
+    /// A state, input signal, option or array handed to the core is unusable.
+    #[error("{what}: {reason}")]
+    InvalidInput { what: String, reason: String },
+    /// A time integration cannot go on (blow-up, emptied chamber, step too large ...).
+    #[error("integration failed at t = {t:.6} s (dt = {dt:.3e} s): {reason}")]
+    Integration { t: f64, dt: f64, reason: String },
+    /// An iterative search (root finding, contour count) did not converge or certify.
+    #[error("{region}: {reason}")]
+    Convergence { region: String, reason: String },
+}
+
+pub type Result<T> = std::result::Result<T, KdsError>;
+
+impl KdsError {
+    pub fn invalid_input(what: impl Into<String>, reason: impl Into<String>) -> Self {
+        KdsError::InvalidInput {
+            what: what.into(),
+            reason: reason.into(),
+        }
+    }
+}

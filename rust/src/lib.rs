@@ -1,0 +1,14 @@
+//! kds — the plain-Rust core: vehicle parameters, the coupled mechanical–hydraulic model,
+//! integrators, modal search and road synthesis. No PyO3 outside `python/` (feature `python`).
+
+pub mod error;
+pub mod integrate;
+pub mod model;
+pub mod params;
+
+#[cfg(feature = "python")]
+mod python;
+
+pub use error::{KdsError, Result};
+pub use model::Model;
+pub use params::{Params, Suspension};

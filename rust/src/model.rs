@@ -1,0 +1,644 @@
+//! The coupled mechanical–hydraulic full-car model of MODEL.md sections 1–3.
+//!
+//! Mechanical coordinates q = [z_s, θ, φ, z_A, z_B, z_C, z_D (, β_A, β_B, β_C, β_D)], the state
+//! x = [q, q̇ (, X_H)] with X_H = [P_ft, P_fb, P_rt, P_rb, P_a1, P_a2, q_ft, q_fb, q_rt, q_rb]
+//! (absolute pressures). Inputs u = [z_gA, z_gB, z_gC, z_gD, M_x].
+//!
+//! The nonlinear right-hand side is written element by element (springs, tyres, bars, cylinders,
+//! lines, accumulators): it is the hot loop. The linear matrices are assembled separately from the
+//! quadratic energies, so the test "linearization = finite differences of the RHS" compares two
+//! independent derivations.
+
+use crate::error::{KdsError, Result};
+use crate::params::{Params, Suspension};
+use nalgebra::DMatrix;
+use std::f64::consts::PI;
+
+pub const N_INPUTS: usize = 5;
+pub const STATIONS: [&str; 4] = ["A", "B", "C", "D"];
+/// Index of the first wheel coordinate and of the first half-bar rotation in q.
+pub const WHEEL: usize = 3;
+pub const BETA: usize = 7;
+/// Offsets inside the hydraulic block X_H.
+pub const P_FT: usize = 0;
+pub const P_A1: usize = 4;
+pub const Q_FT: usize = 6;
+pub const N_HYDRAULIC: usize = 10;
+pub const N_CHAMBERS: usize = 4;
+/// The largest state (VKDS), for stack buffers.
+pub const MAX_STATES: usize = 32;
+
+const Q_NAMES: [&str; 11] = [
+    "z_s", "theta", "phi", "z_A", "z_B", "z_C", "z_D", "beta_A", "beta_B", "beta_C", "beta_D",
+];
+const H_NAMES: [&str; N_HYDRAULIC] = [
+    "P_ft", "P_fb", "P_rt", "P_rb", "P_a1", "P_a2", "q_ft", "q_fb", "q_rt", "q_rb",
+];
+pub const INPUT_NAMES: [&str; N_INPUTS] = ["z_gA", "z_gB", "z_gC", "z_gD", "M_x"];
+
+/// Derived constants of the two fluid circuits (SI).
+#[derive(Clone, Debug)]
+pub struct Hydraulics {
+    /// Top (full-bore) and bottom (annulus) piston areas.
+    pub area_top: f64,
+    pub area_bottom: f64,
+    pub bulk_modulus: f64,
+    pub chamber_volume: f64,
+    /// Line inertance ρ l_p / A_p and linear resistance R_p + R_v.
+    pub inertance: f64,
+    pub resistance: f64,
+    pub pipe_resistance: f64,
+    pub quadratic_loss: f64,
+    /// 1/H, the cross-piston leakage conductance.
+    pub leak_conductance: f64,
+    pub polytropic_index: f64,
+    pub mean_pressure: f64,
+    pub precharge: f64,
+    /// Gas volume at P_0, V_g0 = V_p P_p / P_0, and the linear compliance C_a = V_g0 / (n P_0).
+    pub gas_volume: f64,
+    pub compliance: f64,
+}
+
+impl Hydraulics {
+    fn new(p: &Params) -> Self {
+        let area_line = PI * p.d_p * p.d_p / 4.0;
+        let pipe_resistance = 128.0 * p.mu * p.l_p / (PI * p.d_p.powi(4));
+        let gas_volume = p.V_p * p.P_p / p.P_0;
+        Hydraulics {
+            area_top: PI * p.D * p.D / 4.0,
+            area_bottom: PI * (p.D * p.D - p.d * p.d) / 4.0,
+            bulk_modulus: p.E,
+            chamber_volume: p.V_c0,
+            inertance: p.rho * p.l_p / area_line,
+            resistance: pipe_resistance + p.R_v,
+            pipe_resistance,
+            quadratic_loss: p.K_v,
+            leak_conductance: 1.0 / p.H,
+            polytropic_index: p.n,
+            mean_pressure: p.P_0,
+            precharge: p.P_p,
+            gas_volume,
+            compliance: gas_volume / (p.n * p.P_0),
+        }
+    }
+
+    /// Gas volume of an accumulator at pressure `pressure` (polytropic from V_g0 at P_0).
+    pub fn gas_volume_at(&self, pressure: f64) -> f64 {
+        self.gas_volume * (self.mean_pressure / pressure).powf(1.0 / self.polytropic_index)
+    }
+
+    /// Chamber volumes [top, bottom] at stroke `x`.
+    pub fn chamber_volumes(&self, stroke: f64) -> [f64; 2] {
+        [
+            self.chamber_volume - self.area_top * stroke,
+            self.chamber_volume + self.area_bottom * stroke,
+        ]
+    }
+
+    /// The fluid's compressive "effort" E (exp(p/E) - 1) ≈ p: the energy per unit volume a flow
+    /// carries out of a chamber of gauge pressure p (see `Model::power_balance`).
+    fn effort(&self, gauge: f64) -> f64 {
+        self.bulk_modulus * (gauge / self.bulk_modulus).exp_m1()
+    }
+}
+
+/// Energy stored in the vehicle, by store (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energy {
+    pub kinetic: f64,
+    pub springs: f64,
+    pub tyres: f64,
+    pub bars: f64,
+    pub line_kinetic: f64,
+    pub fluid: f64,
+    pub gas: f64,
+}
+
+impl Energy {
+    pub fn total(&self) -> f64 {
+        self.kinetic
+            + self.springs
+            + self.tyres
+            + self.bars
+            + self.line_kinetic
+            + self.fluid
+            + self.gas
+    }
+}
+
+/// The terms of dE/dt = input - dissipation - compressibility_flux (W).
+///
+/// `compressibility_flux` = Σ_j q_j (E(e^{p_j/E} − 1) − p_j) ≈ Σ q_j p_j²/2E: the compression
+/// energy the fluid leaving a chamber carries into the lines and accumulators, which MODEL.md
+/// treats as incompressible. It is the exact, small price of that modelling choice.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PowerBalance {
+    pub input: f64,
+    pub dissipation: f64,
+    pub compressibility_flux: f64,
+}
+
+/// One vehicle, validated and with its derived constants.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub suspension: Suspension,
+    pub params: Params,
+    pub station_x: [f64; 4],
+    pub station_y: [f64; 4],
+    pub spring_rate: [f64; 4],
+    pub damping: [f64; 4],
+    pub unsprung_mass: [f64; 4],
+    pub tyre_rate: f64,
+    /// VCS bar wheel rates k_af = η_f² k_arb,f and k_ar = η_r² k_arb,r.
+    pub bar_rate: [f64; 2],
+    /// VKDS half-bar torsional stiffness per station.
+    pub half_bar_stiffness: [f64; 4],
+    pub hydraulics: Hydraulics,
+    inverse_mass: Vec<f64>,
+}
+
+impl Model {
+    pub fn new(suspension: Suspension, params: Params) -> Result<Self> {
+        params.validate(suspension)?;
+        let p = &params;
+        let inverse_mass = Self::mass_diagonal(suspension, p)
+            .iter()
+            .map(|m| 1.0 / m)
+            .collect();
+        Ok(Model {
+            suspension,
+            station_x: [p.a, p.a, -p.b, -p.b],
+            station_y: [p.t_f, -p.t_f, p.t_r, -p.t_r],
+            spring_rate: [p.k_sf, p.k_sf, p.k_sr, p.k_sr],
+            damping: [p.c_sf, p.c_sf, p.c_sr, p.c_sr],
+            unsprung_mass: [p.m_uf, p.m_uf, p.m_ur, p.m_ur],
+            tyre_rate: p.k_t,
+            bar_rate: [p.eta_f * p.eta_f * p.k_arb_f, p.eta_r * p.eta_r * p.k_arb_r],
+            half_bar_stiffness: [p.K_h_f, p.K_h_f, p.K_h_r, p.K_h_r],
+            hydraulics: Hydraulics::new(p),
+            inverse_mass,
+            params,
+        })
+    }
+
+    fn mass_diagonal(suspension: Suspension, p: &Params) -> Vec<f64> {
+        let mut m = vec![p.m_s, p.I_theta, p.I_phi, p.m_uf, p.m_uf, p.m_ur, p.m_ur];
+        if suspension == Suspension::Kds {
+            m.extend([p.I_bar; 4]);
+        }
+        m
+    }
+
+    pub fn is_kds(&self) -> bool {
+        self.suspension == Suspension::Kds
+    }
+    /// Number of mechanical coordinates (7 or 11).
+    pub fn n_q(&self) -> usize {
+        if self.is_kds() {
+            11
+        } else {
+            7
+        }
+    }
+    /// Number of states (14 or 32).
+    pub fn n_states(&self) -> usize {
+        2 * self.n_q() + if self.is_kds() { N_HYDRAULIC } else { 0 }
+    }
+    /// Index of the hydraulic block in the state.
+    pub fn hydraulic_offset(&self) -> usize {
+        2 * self.n_q()
+    }
+
+    pub fn state_names(&self) -> Vec<String> {
+        let q = &Q_NAMES[..self.n_q()];
+        let mut names: Vec<String> = q.iter().map(|s| s.to_string()).collect();
+        names.extend(q.iter().map(|s| format!("{s}_dot")));
+        if self.is_kds() {
+            names.extend(H_NAMES.iter().map(|s| s.to_string()));
+        }
+        names
+    }
+
+    /// Static equilibrium: every displacement, velocity and flow 0, every pressure P_0.
+    pub fn equilibrium(&self) -> Vec<f64> {
+        let mut x = vec![0.0; self.n_states()];
+        if self.is_kds() {
+            let h = self.hydraulic_offset();
+            x[h..h + 6].fill(self.hydraulics.mean_pressure);
+        }
+        x
+    }
+
+    fn check_len(&self, what: &str, got: usize, want: usize) -> Result<()> {
+        if got != want {
+            return Err(KdsError::invalid_input(
+                what,
+                format!(
+                    "must have length {want} for the {} vehicle, got {got}",
+                    self.suspension.name()
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Check that `x` is a state the nonlinear model can be evaluated at: right length,
+    /// finite, chambers not emptied, pressures positive.
+    pub fn check_state(&self, x: &[f64]) -> Result<()> {
+        self.check_len("state", x.len(), self.n_states())?;
+        let names = self.state_names();
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(KdsError::invalid_input(
+                format!("state {}", names[i]),
+                format!("must be finite, got {}", x[i]),
+            ));
+        }
+        if self.is_kds() {
+            let h = self.hydraulic_offset();
+            for (axle, name) in ["front", "rear"].iter().enumerate() {
+                let stroke = self.stroke(x, axle);
+                let volumes = self.hydraulics.chamber_volumes(stroke);
+                if volumes[0] <= 0.0 || volumes[1] <= 0.0 {
+                    return Err(KdsError::invalid_input(
+                        format!("{name} cylinder stroke"),
+                        format!(
+                            "{stroke:.4e} m empties a chamber (volumes {:.3e}, {:.3e} m^3)",
+                            volumes[0], volumes[1]
+                        ),
+                    ));
+                }
+            }
+            for k in 0..6 {
+                if x[h + k] <= 0.0 {
+                    return Err(KdsError::invalid_input(
+                        format!("state {}", names[h + k]),
+                        format!("absolute pressure must be > 0 Pa, got {:e}", x[h + k]),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    pub fn check_input(&self, u: &[f64]) -> Result<()> {
+        self.check_len("input", u.len(), N_INPUTS)?;
+        if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+            return Err(KdsError::invalid_input(
+                format!("input {}", INPUT_NAMES[i]),
+                format!("must be finite, got {}", u[i]),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Cylinder stroke x = l_2 (β_left − β_right) of axle 0 (front) or 1 (rear).
+    pub fn stroke(&self, x: &[f64], axle: usize) -> f64 {
+        self.params.l_2 * (x[BETA + 2 * axle] - x[BETA + 2 * axle + 1])
+    }
+
+    /// Suspension compressions δ_i = z_i − z_bi of `q` (positions or, given q̇, rates).
+    #[inline(always)]
+    pub fn compressions(&self, q: &[f64]) -> [f64; 4] {
+        std::array::from_fn(|i| {
+            q[WHEEL + i] - (q[0] + self.station_x[i] * q[1] + self.station_y[i] * q[2])
+        })
+    }
+
+    /// Half-bar torques τ_i = K_h,i (δ_i / l_1 − β_i) (VKDS).
+    #[inline(always)]
+    pub fn half_bar_torques(&self, q: &[f64], delta: &[f64; 4]) -> [f64; 4] {
+        let l_1 = self.params.l_1;
+        std::array::from_fn(|i| self.half_bar_stiffness[i] * (delta[i] / l_1 - q[BETA + i]))
+    }
+
+    /// Net cylinder force (P_t − P_0) A_t − (P_b − P_0) A_b of axle 0/1 from absolute pressures.
+    #[inline(always)]
+    pub fn cylinder_force(&self, p_top: f64, p_bottom: f64) -> f64 {
+        let h = &self.hydraulics;
+        (p_top - h.mean_pressure) * h.area_top - (p_bottom - h.mean_pressure) * h.area_bottom
+    }
+
+    /// The nonlinear right-hand side ẋ = f(x, u). `x` and `dx` have `n_states()` entries and `u`
+    /// five; the state must pass `check_state` (integrators check it as they go).
+    pub fn rhs(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        let nq = self.n_q();
+        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
+        dx[..nq].copy_from_slice(v);
+        let mut force = [0.0f64; 11];
+        let delta = self.compressions(q);
+        let delta_rate = self.compressions(v);
+        // Station forces, compression positive: what the suspension pushes the body up with.
+        let mut station: [f64; 4] = std::array::from_fn(|i| {
+            self.spring_rate[i] * delta[i] + self.damping[i] * delta_rate[i]
+        });
+        match self.suspension {
+            Suspension::Conventional => {
+                for axle in 0..2 {
+                    let (l, r) = (2 * axle, 2 * axle + 1);
+                    let w = self.bar_rate[axle] * (delta[l] - delta[r]);
+                    station[l] += w;
+                    station[r] -= w;
+                }
+            }
+            Suspension::Kds => {
+                let tau = self.half_bar_torques(q, &delta);
+                let l_1 = self.params.l_1;
+                for i in 0..4 {
+                    station[i] += tau[i] / l_1;
+                    force[BETA + i] += tau[i];
+                }
+                self.hydraulic_rhs(x, &mut force, &mut dx[2 * nq..]);
+            }
+        }
+        for i in 0..4 {
+            force[0] += station[i];
+            force[1] += self.station_x[i] * station[i];
+            force[2] += self.station_y[i] * station[i];
+            force[WHEEL + i] += -station[i] + self.tyre_rate * (u[i] - q[WHEEL + i]);
+        }
+        force[2] += u[4];
+        for j in 0..nq {
+            dx[nq + j] = force[j] * self.inverse_mass[j];
+        }
+    }
+
+    /// Pressure, flow and accumulator derivatives, and the cylinder forces on β.
+    #[inline(always)]
+    fn hydraulic_rhs(&self, x: &[f64], force: &mut [f64; 11], dh: &mut [f64]) {
+        let hy = &self.hydraulics;
+        let nq = 11;
+        let hs = &x[2 * nq..];
+        let l_2 = self.params.l_2;
+        for axle in 0..2 {
+            let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
+            let stroke = l_2 * (x[bl] - x[br]);
+            let stroke_rate = l_2 * (x[nq + bl] - x[nq + br]);
+            let (top, bottom) = (P_FT + 2 * axle, P_FT + 2 * axle + 1);
+            let (p_top, p_bottom) = (hs[top], hs[bottom]);
+            let f = self.cylinder_force(p_top, p_bottom);
+            force[bl] -= l_2 * f;
+            force[br] += l_2 * f;
+            let [v_top, v_bottom] = hy.chamber_volumes(stroke);
+            let leak = (p_top - p_bottom) * hy.leak_conductance;
+            dh[top] = hy.bulk_modulus / v_top * (hy.area_top * stroke_rate - hs[Q_FT + top] - leak);
+            dh[bottom] = hy.bulk_modulus / v_bottom
+                * (-hy.area_bottom * stroke_rate - hs[Q_FT + bottom] + leak);
+        }
+        let inv_n = 1.0 / hy.polytropic_index;
+        for acc in 0..2 {
+            let p_a = hs[P_A1 + acc];
+            // Circuit 1 (acc 0) collects the top chambers ft, rt; circuit 2 the bottom ones.
+            let inflow = hs[Q_FT + acc] + hs[Q_FT + 2 + acc];
+            let stiffness =
+                hy.polytropic_index * p_a * (p_a / hy.mean_pressure).powf(inv_n) / hy.gas_volume;
+            dh[P_A1 + acc] = stiffness * inflow;
+        }
+        for j in 0..N_CHAMBERS {
+            let flow = hs[Q_FT + j];
+            let drop = hs[P_FT + j] - hs[P_A1 + j % 2];
+            dh[Q_FT + j] = (drop - hy.resistance * flow - hy.quadratic_loss * flow * flow.abs())
+                / hy.inertance;
+        }
+    }
+
+    /// Energy stored at state `x` with road heights `u[0..4]`.
+    pub fn energy(&self, x: &[f64], u: &[f64]) -> Energy {
+        let nq = self.n_q();
+        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
+        let mass: Vec<f64> = self.inverse_mass.iter().map(|m| 1.0 / m).collect();
+        let delta = self.compressions(q);
+        let mut e = Energy {
+            kinetic: 0.5 * (0..nq).map(|j| mass[j] * v[j] * v[j]).sum::<f64>(),
+            springs: 0.5
+                * (0..4)
+                    .map(|i| self.spring_rate[i] * delta[i] * delta[i])
+                    .sum::<f64>(),
+            tyres: 0.5
+                * (0..4)
+                    .map(|i| self.tyre_rate * (q[WHEEL + i] - u[i]).powi(2))
+                    .sum::<f64>(),
+            ..Energy::default()
+        };
+        match self.suspension {
+            Suspension::Conventional => {
+                e.bars = 0.5
+                    * (0..2)
+                        .map(|a| self.bar_rate[a] * (delta[2 * a] - delta[2 * a + 1]).powi(2))
+                        .sum::<f64>();
+            }
+            Suspension::Kds => {
+                let tau = self.half_bar_torques(q, &delta);
+                e.bars = 0.5
+                    * (0..4)
+                        .map(|i| tau[i] * tau[i] / self.half_bar_stiffness[i])
+                        .sum::<f64>();
+                let hy = &self.hydraulics;
+                let hs = &x[2 * nq..];
+                e.line_kinetic =
+                    0.5 * hy.inertance * hs[Q_FT..Q_FT + 4].iter().map(|f| f * f).sum::<f64>();
+                for axle in 0..2 {
+                    let volumes = hy.chamber_volumes(self.stroke(x, axle));
+                    for (side, volume) in volumes.iter().enumerate() {
+                        let gauge = hs[P_FT + 2 * axle + side] - hy.mean_pressure;
+                        let ratio = gauge / hy.bulk_modulus;
+                        // Barotropic fluid ρ ∝ exp(p/E): internal energy V E (e^{p/E} − 1 − p/E).
+                        e.fluid += volume * hy.bulk_modulus * (ratio.exp_m1() - ratio);
+                    }
+                }
+                for acc in 0..2 {
+                    e.gas += self.gas_energy(hs[P_A1 + acc]);
+                }
+            }
+        }
+        e
+    }
+
+    /// Work done on one accumulator's gas from V_g0 at P_0, less the P_0 ΔV of the reference.
+    pub fn gas_energy(&self, pressure: f64) -> f64 {
+        let hy = &self.hydraulics;
+        let (p0, v0, n) = (hy.mean_pressure, hy.gas_volume, hy.polytropic_index);
+        let v = hy.gas_volume_at(pressure);
+        let compression_work = if (n - 1.0).abs() < 1e-9 {
+            p0 * v0 * (pressure / p0).ln()
+        } else {
+            (pressure * v - p0 * v0) / (n - 1.0)
+        };
+        compression_work - p0 * (v0 - v)
+    }
+
+    /// Input power, dissipation and compressibility flux at state `x`, with inputs `u` and input
+    /// rates `u_rate` (road velocities; the roll-moment rate is not used).
+    pub fn power_balance(&self, x: &[f64], u: &[f64], u_rate: &[f64]) -> PowerBalance {
+        let nq = self.n_q();
+        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
+        let delta_rate = self.compressions(v);
+        let mut pb = PowerBalance {
+            input: u[4] * v[2]
+                + (0..4)
+                    .map(|i| self.tyre_rate * (u[i] - q[WHEEL + i]) * u_rate[i])
+                    .sum::<f64>(),
+            dissipation: (0..4)
+                .map(|i| self.damping[i] * delta_rate[i] * delta_rate[i])
+                .sum(),
+            compressibility_flux: 0.0,
+        };
+        if self.is_kds() {
+            let hy = &self.hydraulics;
+            let hs = &x[2 * nq..];
+            let effort = |j: usize| hy.effort(hs[P_FT + j] - hy.mean_pressure);
+            for j in 0..N_CHAMBERS {
+                let flow = hs[Q_FT + j];
+                pb.dissipation +=
+                    hy.resistance * flow * flow + hy.quadratic_loss * flow.abs().powi(3);
+                pb.compressibility_flux += flow * (effort(j) - (hs[P_FT + j] - hy.mean_pressure));
+            }
+            for axle in 0..2 {
+                let (top, bottom) = (2 * axle, 2 * axle + 1);
+                let leak = (hs[top] - hs[bottom]) * hy.leak_conductance;
+                pb.dissipation += leak * (effort(top) - effort(bottom));
+            }
+        }
+        pb
+    }
+
+    // ---- linear model ------------------------------------------------------------------------
+
+    /// Rows of δ = T q: δ_i = z_i − z_s − x_i θ − y_i φ.
+    fn compression_rows(&self) -> DMatrix<f64> {
+        let mut t = DMatrix::zeros(4, self.n_q());
+        for i in 0..4 {
+            t[(i, 0)] = -1.0;
+            t[(i, 1)] = -self.station_x[i];
+            t[(i, 2)] = -self.station_y[i];
+            t[(i, WHEEL + i)] = 1.0;
+        }
+        t
+    }
+
+    pub fn mass_matrix(&self) -> DMatrix<f64> {
+        DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
+            self.n_q(),
+            self.inverse_mass.iter().map(|m| 1.0 / m),
+        ))
+    }
+
+    /// K from the potential energy ½ qᵀ K q (springs, tyres, bars).
+    pub fn stiffness_matrix(&self) -> DMatrix<f64> {
+        let t = self.compression_rows();
+        let mut k = t.transpose()
+            * DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.spring_rate))
+            * &t;
+        for i in 0..4 {
+            k[(WHEEL + i, WHEEL + i)] += self.tyre_rate;
+        }
+        match self.suspension {
+            Suspension::Conventional => {
+                for axle in 0..2 {
+                    let r = t.row(2 * axle) - t.row(2 * axle + 1);
+                    k += self.bar_rate[axle] * r.transpose() * r;
+                }
+            }
+            Suspension::Kds => {
+                for i in 0..4 {
+                    let mut r = t.row(i) / self.params.l_1;
+                    r[BETA + i] -= 1.0;
+                    k += self.half_bar_stiffness[i] * r.transpose() * r;
+                }
+            }
+        }
+        k
+    }
+
+    /// C from the dissipation function ½ q̇ᵀ C q̇ (dampers).
+    pub fn damping_matrix(&self) -> DMatrix<f64> {
+        let t = self.compression_rows();
+        t.transpose()
+            * DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.damping))
+            * &t
+    }
+
+    /// G (n_q × 4): generalized force per unit gauge pressure of chambers [ft, fb, rt, rb].
+    pub fn pressure_force_matrix(&self) -> DMatrix<f64> {
+        let mut g = DMatrix::zeros(self.n_q(), if self.is_kds() { N_CHAMBERS } else { 0 });
+        if self.is_kds() {
+            let (l_2, hy) = (self.params.l_2, &self.hydraulics);
+            for axle in 0..2 {
+                let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
+                let (top, bottom) = (2 * axle, 2 * axle + 1);
+                g[(bl, top)] = -l_2 * hy.area_top;
+                g[(br, top)] = l_2 * hy.area_top;
+                g[(bl, bottom)] = l_2 * hy.area_bottom;
+                g[(br, bottom)] = -l_2 * hy.area_bottom;
+            }
+        }
+        g
+    }
+
+    /// S (4 × n_q): chamber volume-reduction rate per unit q̇ (A_t ẋ_f, −A_b ẋ_f, A_t ẋ_r, −A_b ẋ_r).
+    pub fn volume_rate_matrix(&self) -> DMatrix<f64> {
+        let mut s = DMatrix::zeros(if self.is_kds() { N_CHAMBERS } else { 0 }, self.n_q());
+        if self.is_kds() {
+            let (l_2, hy) = (self.params.l_2, &self.hydraulics);
+            for axle in 0..2 {
+                let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
+                let (top, bottom) = (2 * axle, 2 * axle + 1);
+                s[(top, bl)] = hy.area_top * l_2;
+                s[(top, br)] = -hy.area_top * l_2;
+                s[(bottom, bl)] = -hy.area_bottom * l_2;
+                s[(bottom, br)] = hy.area_bottom * l_2;
+            }
+        }
+        s
+    }
+
+    /// H_l (4 × 4): leakage conductance couplings of top and bottom of each cylinder.
+    pub fn leakage_matrix(&self) -> DMatrix<f64> {
+        let g = self.hydraulics.leak_conductance;
+        let mut h = DMatrix::zeros(N_CHAMBERS, N_CHAMBERS);
+        for axle in 0..2 {
+            let (t, b) = (2 * axle, 2 * axle + 1);
+            h[(t, t)] = g;
+            h[(b, b)] = g;
+            h[(t, b)] = -g;
+            h[(b, t)] = -g;
+        }
+        h
+    }
+
+    /// ẋ = A (x − x_eq) + B u about the static equilibrium (K_v = 0, V = V_c0, C_a).
+    pub fn linearize(&self) -> (DMatrix<f64>, DMatrix<f64>) {
+        let (nq, nx) = (self.n_q(), self.n_states());
+        let mut a = DMatrix::zeros(nx, nx);
+        let mut b = DMatrix::zeros(nx, N_INPUTS);
+        let inv_m = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(self.inverse_mass.clone()));
+        a.view_mut((0, nq), (nq, nq)).fill_with_identity();
+        a.view_mut((nq, 0), (nq, nq))
+            .copy_from(&(-&inv_m * self.stiffness_matrix()));
+        a.view_mut((nq, nq), (nq, nq))
+            .copy_from(&(-&inv_m * self.damping_matrix()));
+        for i in 0..4 {
+            b[(nq + WHEEL + i, i)] = self.tyre_rate * self.inverse_mass[WHEEL + i];
+        }
+        b[(nq + 2, 4)] = self.inverse_mass[2];
+        if self.is_kds() {
+            let hy = &self.hydraulics;
+            let h = self.hydraulic_offset();
+            a.view_mut((nq, h), (nq, N_CHAMBERS))
+                .copy_from(&(&inv_m * self.pressure_force_matrix()));
+            let stiff = hy.bulk_modulus / hy.chamber_volume;
+            a.view_mut((h, nq), (N_CHAMBERS, nq))
+                .copy_from(&(stiff * self.volume_rate_matrix()));
+            a.view_mut((h, h), (N_CHAMBERS, N_CHAMBERS))
+                .copy_from(&(-stiff * self.leakage_matrix()));
+            for j in 0..N_CHAMBERS {
+                a[(h + j, h + Q_FT + j)] = -stiff;
+                let (flow, acc) = (h + Q_FT + j, h + P_A1 + j % 2);
+                a[(flow, h + j)] = 1.0 / hy.inertance;
+                a[(flow, acc)] = -1.0 / hy.inertance;
+                a[(flow, flow)] = -hy.resistance / hy.inertance;
+                a[(acc, flow)] = 1.0 / hy.compliance;
+            }
+        }
+        (a, b)
+    }
+}
