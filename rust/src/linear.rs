@@ -1,0 +1,310 @@
+//! The linear model in discrete time: matrix exponential and exact discretization.
+//!
+//! For ẋ = A x + B u with u linear between samples (first-order hold) or constant (zero-order
+//! hold), x_{k+1} = Φ x_k + Γ₀ u_k + Γ₁ (u_{k+1} − u_k) is exact for any dt: one matvec a step,
+//! whatever the stiffness. The VKDS matrix mixes Pa, m and m³/s, so it is balanced by a diagonal
+//! similarity (powers of two, no rounding) before the exponential.
+
+use crate::error::{KdsError, Result};
+use nalgebra::{DMatrix, DVector};
+
+/// How the input behaves between two samples.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Hold {
+    /// Piecewise constant.
+    Zero,
+    /// Piecewise linear between samples.
+    FirstOrder,
+}
+
+/// Diagonal d such that D⁻¹ A D has rows and columns of comparable norm (EISPACK `balanc`
+/// without permutations, radix 2 so the scaling is exact).
+pub fn balance(a: &DMatrix<f64>) -> DVector<f64> {
+    let n = a.nrows();
+    let mut m = a.clone();
+    let mut d = DVector::from_element(n, 1.0);
+    const RADIX: f64 = 2.0;
+    for _sweep in 0..200 {
+        let mut converged = true;
+        for i in 0..n {
+            let c: f64 = (0..n).filter(|&j| j != i).map(|j| m[(j, i)].abs()).sum();
+            let r: f64 = (0..n).filter(|&j| j != i).map(|j| m[(i, j)].abs()).sum();
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let (mut c2, mut f) = (c, 1.0);
+            let s = c + r;
+            while c2 < r / RADIX {
+                f *= RADIX;
+                c2 *= RADIX * RADIX;
+            }
+            while c2 >= r * RADIX {
+                f /= RADIX;
+                c2 /= RADIX * RADIX;
+            }
+            if (c2 + r) / f < 0.95 * s {
+                converged = false;
+                d[i] *= f;
+                for j in 0..n {
+                    m[(i, j)] /= f;
+                    m[(j, i)] *= f;
+                }
+            }
+        }
+        if converged {
+            break;
+        }
+    }
+    d
+}
+
+/// e^A by scaling and squaring with the [13/13] Padé approximant (Higham 2005), after balancing.
+pub fn expm(a: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    let n = a.nrows();
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(KdsError::invalid_input(
+            "matrix exponential",
+            "matrix has a NaN or Inf entry",
+        ));
+    }
+    let d = balance(a);
+    let mut m = a.clone();
+    for i in 0..n {
+        for j in 0..n {
+            m[(i, j)] *= d[j] / d[i];
+        }
+    }
+    let mut e = pade13_expm(&m)?;
+    for i in 0..n {
+        for j in 0..n {
+            e[(i, j)] *= d[i] / d[j];
+        }
+    }
+    Ok(e)
+}
+
+fn pade13_expm(a: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    const B: [f64; 14] = [
+        64764752532480000.0,
+        32382376266240000.0,
+        7771770303897600.0,
+        1187353796428800.0,
+        129060195264000.0,
+        10559470521600.0,
+        670442572800.0,
+        33522128640.0,
+        1323241920.0,
+        40840800.0,
+        960960.0,
+        16380.0,
+        182.0,
+        1.0,
+    ];
+    const THETA_13: f64 = 5.371920351148152;
+    let n = a.nrows();
+    let norm1 = (0..n)
+        .map(|j| a.column(j).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let squarings = if norm1 > THETA_13 {
+        (norm1 / THETA_13).log2().ceil() as i32
+    } else {
+        0
+    };
+    let a = a / 2f64.powi(squarings);
+    let id = DMatrix::<f64>::identity(n, n);
+    let a2 = &a * &a;
+    let a4 = &a2 * &a2;
+    let a6 = &a4 * &a2;
+    let u_inner = &a6 * (B[13] * &a6 + B[11] * &a4 + B[9] * &a2)
+        + B[7] * &a6
+        + B[5] * &a4
+        + B[3] * &a2
+        + B[1] * &id;
+    let u = &a * u_inner;
+    let v = &a6 * (B[12] * &a6 + B[10] * &a4 + B[8] * &a2)
+        + B[6] * &a6
+        + B[4] * &a4
+        + B[2] * &a2
+        + B[0] * &id;
+    let mut r = (&v - &u).lu().solve(&(&v + &u)).ok_or_else(|| {
+        KdsError::invalid_input("matrix exponential", "Padé denominator is singular")
+    })?;
+    for _ in 0..squarings {
+        r = &r * &r;
+    }
+    if r.iter().any(|v| !v.is_finite()) {
+        return Err(KdsError::invalid_input(
+            "matrix exponential",
+            "overflowed (is dt far beyond the slowest growth time of an unstable system?)",
+        ));
+    }
+    Ok(r)
+}
+
+/// The exact discrete-time model x_{k+1} = Φ x_k + Γ₀ u_k + Γ₁ (u_{k+1} − u_k).
+#[derive(Clone, Debug)]
+pub struct Discretized {
+    pub dt: f64,
+    pub hold: Hold,
+    pub phi: DMatrix<f64>,
+    pub gamma0: DMatrix<f64>,
+    /// Zero for a zero-order hold.
+    pub gamma1: DMatrix<f64>,
+}
+
+impl Discretized {
+    /// Discretize ẋ = A x + B u with step `dt` from the exponential of the augmented matrix
+    /// [[A, B, 0], [0, 0, I], [0, 0, 0]] dt (input, then input rate, as extra states).
+    pub fn new(a: &DMatrix<f64>, b: &DMatrix<f64>, dt: f64, hold: Hold) -> Result<Self> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(KdsError::invalid_input(
+                "dt",
+                format!("must be finite and > 0 s, got {dt}"),
+            ));
+        }
+        let (n, m) = (a.nrows(), b.ncols());
+        if a.ncols() != n || b.nrows() != n {
+            return Err(KdsError::invalid_input(
+                "A, B",
+                format!("shapes {:?} and {:?} do not match", a.shape(), b.shape()),
+            ));
+        }
+        let size = n + 2 * m;
+        let mut aug = DMatrix::zeros(size, size);
+        aug.view_mut((0, 0), (n, n)).copy_from(&(a * dt));
+        aug.view_mut((0, n), (n, m)).copy_from(&(b * dt));
+        for k in 0..m {
+            aug[(n + k, n + m + k)] = dt;
+        }
+        let e = expm(&aug)?;
+        let phi = e.view((0, 0), (n, n)).into_owned();
+        let gamma0 = e.view((0, n), (n, m)).into_owned();
+        // The third block multiplies the input rate (u_{k+1} − u_k)/dt, so Γ₁ = block / dt.
+        let gamma1 = match hold {
+            Hold::FirstOrder => e.view((0, n + m), (n, m)).into_owned() / dt,
+            Hold::Zero => DMatrix::zeros(n, m),
+        };
+        Ok(Discretized {
+            dt,
+            hold,
+            phi,
+            gamma0,
+            gamma1,
+        })
+    }
+
+    /// One exact step: `out` = Φ x + Γ₀ u0 + Γ₁ (u1 − u0).
+    pub fn step(&self, x: &[f64], u0: &[f64], u1: &[f64], out: &mut [f64]) {
+        let (n, m) = (self.phi.nrows(), self.gamma0.ncols());
+        for (i, o) in out.iter_mut().enumerate().take(n) {
+            let mut acc = 0.0;
+            for j in 0..n {
+                acc += self.phi[(i, j)] * x[j];
+            }
+            for k in 0..m {
+                acc += self.gamma0[(i, k)] * u0[k] + self.gamma1[(i, k)] * (u1[k] - u0[k]);
+            }
+            *o = acc;
+        }
+    }
+}
+
+impl Discretized {
+    /// March from `x0` through `inputs` (row-major, one row of `m` inputs per sample, sample k at
+    /// t = k dt), calling `observe(k, x_k, u_k)` at every sample including k = 0. Allocation-free
+    /// after two state buffers.
+    pub fn run<F>(&self, x0: &[f64], inputs: &[f64], mut observe: F) -> Result<()>
+    where
+        F: FnMut(usize, &[f64], &[f64]),
+    {
+        let (n, m) = (self.phi.nrows(), self.gamma0.ncols());
+        if x0.len() != n {
+            return Err(KdsError::invalid_input(
+                "x0",
+                format!("must have length {n}, got {}", x0.len()),
+            ));
+        }
+        if m == 0 || inputs.len() % m != 0 || inputs.is_empty() {
+            return Err(KdsError::invalid_input(
+                "inputs",
+                format!(
+                    "must hold whole rows of {m} inputs, got {} values",
+                    inputs.len()
+                ),
+            ));
+        }
+        let samples = inputs.len() / m;
+        let mut x = x0.to_vec();
+        let mut next = vec![0.0; n];
+        for k in 0..samples {
+            let u = &inputs[k * m..(k + 1) * m];
+            observe(k, &x, u);
+            if k + 1 < samples {
+                self.step(&x, u, &inputs[(k + 1) * m..(k + 2) * m], &mut next);
+                std::mem::swap(&mut x, &mut next);
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expm_of_a_rotation_generator_is_cos_sin() {
+        let w = 7.3;
+        let a = DMatrix::from_row_slice(2, 2, &[0.0, w, -w, 0.0]);
+        let e = expm(&a).unwrap();
+        assert!((e[(0, 0)] - w.cos()).abs() < 1e-13);
+        assert!((e[(0, 1)] - w.sin()).abs() < 1e-13);
+        assert!((e[(1, 0)] + w.sin()).abs() < 1e-13);
+    }
+
+    #[test]
+    fn expm_survives_bad_scaling() {
+        // A similarity with scales 1e-6 .. 1e6 must not change the answer.
+        let a0 = DMatrix::from_row_slice(3, 3, &[-1.0, 2.0, 0.5, -3.0, -0.2, 1.0, 0.3, -1.0, -2.0]);
+        let s = DVector::from_vec(vec![1e-6, 1.0, 1e6]);
+        let mut a = a0.clone();
+        for i in 0..3 {
+            for j in 0..3 {
+                a[(i, j)] *= s[i] / s[j];
+            }
+        }
+        let (e0, e) = (expm(&a0).unwrap(), expm(&a).unwrap());
+        for i in 0..3 {
+            for j in 0..3 {
+                let back = e[(i, j)] * s[j] / s[i];
+                assert!((back - e0[(i, j)]).abs() < 1e-12 * (1.0 + e0[(i, j)].abs()));
+            }
+        }
+    }
+
+    #[test]
+    fn balancing_evens_out_row_and_column_norms() {
+        let a = DMatrix::from_row_slice(2, 2, &[1.0, 1e8, 1e-8, 1.0]);
+        let d = balance(&a);
+        let off = a[(0, 1)] * d[1] / d[0];
+        assert!(off > 0.1 && off < 10.0, "balanced off-diagonal {off}");
+    }
+
+    #[test]
+    fn first_order_hold_is_exact_for_a_ramp() {
+        // ẋ = −x + u, u = t: x(t) = t − 1 + e^{−t} from x(0) = 0.
+        let a = DMatrix::from_element(1, 1, -1.0);
+        let b = DMatrix::from_element(1, 1, 1.0);
+        let dt = 0.37;
+        let disc = Discretized::new(&a, &b, dt, Hold::FirstOrder).unwrap();
+        let mut x = [0.0];
+        let mut out = [0.0];
+        for k in 0..10 {
+            let (t0, t1) = (k as f64 * dt, (k + 1) as f64 * dt);
+            disc.step(&x, &[t0], &[t1], &mut out);
+            x = out;
+        }
+        let t = 10.0 * dt;
+        assert!((x[0] - (t - 1.0 + (-t).exp())).abs() < 1e-13);
+    }
+}
