@@ -39,7 +39,9 @@ def _spectrum(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="kds", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    spectrum = sub.add_parser("spectrum", help="eigenvalues of the linear model: f (Hz) and damping ratio")
+    spectrum = sub.add_parser(
+        "spectrum", help="eigenvalues of the linear model: f (Hz) and damping ratio"
+    )
     spectrum.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     spectrum.add_argument("--toml", help="vehicle file (default: the paper preset)")
     spectrum.set_defaults(run=_spectrum)

@@ -43,7 +43,7 @@ class InvalidParameterError(KdsError, ValueError):
     reason: str = ""
 
     @classmethod
-    def of(cls, name: str, message: str, value: float = float("nan")) -> "InvalidParameterError":
+    def of(cls, name: str, message: str, value: float = float("nan")) -> InvalidParameterError:
         """An error about parameter (or key) ``name`` with the full ``message``."""
         err = cls(message)
         err.name, err.value, err.reason = name, value, message

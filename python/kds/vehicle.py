@@ -163,10 +163,14 @@ class Vehicle:
     def _from_document(cls, doc: Mapping[str, Any], source: str) -> Vehicle:
         header = doc.get("vehicle", {})
         if not isinstance(header, Mapping) or "suspension" not in header:
-            raise InvalidParameterError(f'{source}: needs [vehicle] suspension = "kds" or "conventional"')
+            raise InvalidParameterError(
+                f'{source}: needs [vehicle] suspension = "kds" or "conventional"'
+            )
         unknown_header = set(header) - {"suspension"}
         if unknown_header:
-            raise InvalidParameterError(f"{source}: unknown key(s) in [vehicle]: {sorted(unknown_header)}")
+            raise InvalidParameterError(
+                f"{source}: unknown key(s) in [vehicle]: {sorted(unknown_header)}"
+            )
         params: dict[str, float] = {}
         for section, table in doc.items():
             if section == "vehicle":
@@ -203,7 +207,9 @@ class Vehicle:
             lines += ["", f"[{section}]"]
             for name in present:
                 spec = PARAMETERS[name]
-                lines.append(f"{name} = {_toml_float(self._params[name])}  # {spec.unit}; {spec.description}")
+                lines.append(
+                    f"{name} = {_toml_float(self._params[name])}  # {spec.unit}; {spec.description}"
+                )
         text = "\n".join(lines) + "\n"
         if path is not None:
             with open(path, "w", encoding="utf-8") as f:
@@ -227,7 +233,9 @@ class Vehicle:
             try:
                 return self._params[name]
             except KeyError:
-                raise AttributeError(f"{name} is not set on this {self._suspension} vehicle") from None
+                raise AttributeError(
+                    f"{name} is not set on this {self._suspension} vehicle"
+                ) from None
         raise AttributeError(name)
 
     def __repr__(self) -> str:
@@ -284,7 +292,10 @@ class Vehicle:
         return self._model.rhs(_as_vector(x), _as_vector(u if u is not None else np.zeros(5)))
 
     def energy(self, x: np.ndarray, u: np.ndarray | None = None) -> dict[str, float]:
-        """Stored energy by store (J): kinetic, springs, tyres, bars, line_kinetic, fluid, gas, total."""
+        """Stored energy by store (J).
+
+        Keys: kinetic, springs, tyres, bars, line_kinetic, fluid, gas, total.
+        """
         return self._model.energy(_as_vector(x), _as_vector(u if u is not None else np.zeros(5)))
 
     def power_balance(
