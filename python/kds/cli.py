@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -36,6 +37,25 @@ def _spectrum(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from kds.reproduce import Options, reproduce
+
+    suspensions = SUSPENSIONS[::-1] if args.suspension == "both" else (args.suspension,)
+    options = Options(
+        out_dir=Path(args.out),
+        suspensions=tuple(suspensions),
+        toml=args.toml,
+        quick=args.quick,
+        jobs=args.jobs,
+        progress=not args.no_progress,
+    )
+    report = reproduce(options)
+    print(f"report: {report.html_path}  ({len(report.files)} files in {report.out_dir})")
+    print("time per section:")
+    print(report.timing_table())
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="kds", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -45,6 +65,18 @@ def build_parser() -> argparse.ArgumentParser:
     spectrum.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     spectrum.add_argument("--toml", help="vehicle file (default: the paper preset)")
     spectrum.set_defaults(run=_spectrum)
+
+    rep = sub.add_parser(
+        "reproduce",
+        help="the paper's whole analysis as an HTML report with PNG figures and CSV tables",
+    )
+    rep.add_argument("--out", default="report", help="output folder (default: ./report)")
+    rep.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
+    rep.add_argument("--toml", help="vehicle file (default: the paper preset)")
+    rep.add_argument("--quick", action="store_true", help="fewer seeds, coarser landscape")
+    rep.add_argument("--jobs", type=int, help="worker threads (default: all cores)")
+    rep.add_argument("--no-progress", action="store_true", help="no progress bar")
+    rep.set_defaults(run=_reproduce)
     return parser
 
 

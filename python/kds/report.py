@@ -1,0 +1,172 @@
+"""``kds reproduce``: the paper's whole analysis as one offline HTML report.
+
+The analysis is a list of sections (:mod:`kds.reproduce`); each returns figures, tables and the
+numbers its captions quote, all computed from the results. This module only runs them, times
+them and writes ``report.html`` with every figure as PNG, every table as CSV and every quoted
+number in ``summary.json``.
+"""
+
+from __future__ import annotations
+
+import html
+import json
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+__all__ = ["Figure", "Table", "Section", "Report", "run_report"]
+
+
+@dataclass
+class Figure:
+    """A matplotlib figure with the sentence that says what it shows (numbers included)."""
+
+    name: str
+    figure: Any
+    caption: str
+
+
+@dataclass
+class Table:
+    """A pandas DataFrame with its caption."""
+
+    name: str
+    frame: Any
+    caption: str
+    index: bool = True
+
+
+@dataclass
+class Section:
+    """One part of the analysis, as it appears in the report."""
+
+    key: str
+    title: str
+    intro: str = ""
+    figures: list[Figure] = field(default_factory=list)
+    tables: list[Table] = field(default_factory=list)
+    #: The numbers the captions quote, by name (also written to summary.json).
+    numbers: dict[str, float] = field(default_factory=dict)
+    seconds: float = 0.0
+
+
+@dataclass
+class Report:
+    """What :func:`run_report` wrote."""
+
+    out_dir: Path
+    html_path: Path
+    sections: list[Section]
+    files: list[Path]
+
+    @property
+    def numbers(self) -> dict[str, dict[str, float]]:
+        return {s.key: s.numbers for s in self.sections}
+
+    def timing_table(self) -> str:
+        width = max(len(s.title) for s in self.sections)
+        rows = [f"  {s.title:<{width}}  {s.seconds:7.2f} s" for s in self.sections]
+        total = sum(s.seconds for s in self.sections)
+        return "\n".join([*rows, f"  {'total':<{width}}  {total:7.2f} s"])
+
+
+SectionBuilder = Callable[[], Section]
+
+
+def run_report(
+    title: str,
+    builders: Sequence[SectionBuilder],
+    out_dir: str | Path,
+    preamble_html: str = "",
+    progress: bool = True,
+) -> Report:
+    """Run every section builder, then write the report into ``out_dir``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from tqdm import tqdm
+
+    out = Path(out_dir)
+    (out / "figures").mkdir(parents=True, exist_ok=True)
+    (out / "tables").mkdir(parents=True, exist_ok=True)
+    sections: list[Section] = []
+    files: list[Path] = []
+    bar = tqdm(builders, desc="kds reproduce", unit="section", disable=not progress)
+    for build in bar:
+        bar.set_postfix_str(getattr(build, "__name__", ""))
+        t0 = time.perf_counter()
+        section = build()
+        for fig in section.figures:
+            path = out / "figures" / f"{fig.name}.png"
+            fig.figure.savefig(path, dpi=110, bbox_inches="tight")
+            plt.close(fig.figure)
+            files.append(path)
+        for table in section.tables:
+            path = out / "tables" / f"{table.name}.csv"
+            table.frame.to_csv(path, index=table.index)
+            files.append(path)
+        section.seconds = time.perf_counter() - t0
+        sections.append(section)
+    summary = out / "summary.json"
+    summary.write_text(
+        json.dumps(
+            {
+                s.key: {"title": s.title, "seconds": s.seconds, "numbers": s.numbers}
+                for s in sections
+            },
+            indent=2,
+            default=float,
+        )
+    )
+    files.append(summary)
+    html_path = out / "report.html"
+    html_path.write_text(_render(title, preamble_html, sections), encoding="utf-8")
+    files.append(html_path)
+    return Report(out, html_path, sections, files)
+
+
+_STYLE = """
+body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em;
+       color: #222; line-height: 1.45; }
+h1 { border-bottom: 2px solid #335; } h2 { margin-top: 2em; border-bottom: 1px solid #ccd; }
+figure { margin: 1.5em 0; } figure img { max-width: 100%; border: 1px solid #eee; }
+figcaption { font-size: 0.95em; color: #333; margin-top: 0.4em; }
+table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0 1.5em; }
+td, th { border: 1px solid #ccd; padding: 2px 6px; text-align: right; }
+th { background: #f3f3f8; } .caption { font-size: 0.95em; margin-bottom: 0.2em; }
+nav ul { columns: 2; } .timing { font-size: 0.85em; color: #555; }
+"""
+
+
+def _render(title: str, preamble_html: str, sections: Sequence[Section]) -> str:
+    parts = [
+        "<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>",
+        f"<title>{html.escape(title)}</title><style>{_STYLE}</style></head><body>",
+        f"<h1>{html.escape(title)}</h1>",
+        preamble_html,
+        "<nav><ul>",
+        *[f"<li><a href='#{s.key}'>{html.escape(s.title)}</a></li>" for s in sections],
+        "</ul></nav>",
+    ]
+    for s in sections:
+        parts.append(f"<h2 id='{s.key}'>{html.escape(s.title)}</h2>")
+        if s.intro:
+            parts.append(f"<p>{html.escape(s.intro)}</p>")
+        for t in s.tables:
+            parts.append(
+                f"<p class='caption'>{html.escape(t.caption)} (<a href='tables/{t.name}.csv'>CSV</a>)</p>"
+            )
+            parts.append(
+                t.frame.to_html(index=t.index, float_format=lambda v: f"{v:.4g}", border=0)
+            )
+        for f in s.figures:
+            parts.append(
+                f"<figure><img src='figures/{f.name}.png' alt='{html.escape(f.name)}'>"
+                f"<figcaption>{html.escape(f.caption)}</figcaption></figure>"
+            )
+        parts.append(f"<p class='timing'>Section computed in {s.seconds:.2f} s.</p>")
+    parts.append("</body></html>")
+    return "\n".join(parts)

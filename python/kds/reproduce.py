@@ -1,0 +1,136 @@
+"""The paper's analysis, section by section, for ``kds reproduce``.
+
+Every caption is built from the computed results; nothing is hard-coded but the scenario
+definitions of MODEL.md §6.
+"""
+
+from __future__ import annotations
+
+import html
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from kds.parameters import PARAMETERS
+from kds.report import Report, Section, Table, run_report
+from kds.vehicle import Vehicle
+
+__all__ = ["Options", "reproduce", "ASSUMPTIONS"]
+
+#: The model's assumptions, as the report states them.
+ASSUMPTIONS = [
+    "Small motions about static equilibrium: gravity drops out, angles are small, geometry is "
+    "linear (MODEL.md §1–2).",
+    "Linear springs, viscous dampers and point-contact tyres of stiffness k_t without damping; "
+    "tyres never lift off (a dynamic tyre load ratio below −1 marks where a wheel would).",
+    "Lateral manoeuvres enter as the equivalent roll moment M_x = m_s h a_y; no lateral, yaw or "
+    "tyre-force dynamics.",
+    "VKDS bars: each anti-roll bar is cut in the middle; a half-bar is a torsion spring K_h "
+    "between the wheel arm (l_1) and the cylinder arm (l_2), with rotary inertia I_bar.",
+    "Hydraulics: barotropic fluid of constant bulk modulus E in the chambers; lumped lines "
+    "(inertance ρ l_p/A_p, laminar resistance 128 μ l_p/(π d_p⁴) plus a linear valve R_v, optional "
+    "quadratic valve K_v); polytropic accumulators (index n) without the separator stop; "
+    "cross-piston leakage 1/H.",
+    "Where the paper and MODEL.md differ, MODEL.md is implemented: the paper's stiffness matrix "
+    "(its eq. 6) is not symmetric and its hydraulic matrices are not given; its I_xx/I_yy labels "
+    "are swapped (pitch 2381, roll 600 kg m²).",
+]
+
+
+@dataclass
+class Options:
+    """What ``kds reproduce`` was asked for."""
+
+    out_dir: Path
+    suspensions: tuple[str, ...] = ("conventional", "kds")
+    toml: str | None = None
+    quick: bool = False
+    jobs: int | None = None
+    progress: bool = True
+
+    def vehicles(self) -> dict[str, Vehicle]:
+        """The vehicles to analyse, by suspension."""
+        if self.toml:
+            base = Vehicle.from_toml(self.toml)
+        else:
+            base = Vehicle.paper()
+        out = {}
+        for name in self.suspensions:
+            out[name] = base if name == base.suspension else base.replace(suspension=name)
+        return out
+
+
+def _provenance_html(vehicle: Vehicle) -> str:
+    rows = []
+    for name, spec in PARAMETERS.items():
+        if name not in vehicle.params:
+            continue
+        rows.append(
+            "<tr>"
+            + "".join(
+                f"<td>{html.escape(str(c))}</td>"
+                for c in (
+                    name,
+                    f"{vehicle.params[name]:.6g}",
+                    spec.unit,
+                    spec.provenance,
+                    spec.used_by,
+                    spec.description,
+                )
+            )
+            + "</tr>"
+        )
+    head = "".join(
+        f"<th>{h}</th>" for h in ("parameter", "value", "unit", "provenance", "used by", "meaning")
+    )
+    return f"<table><tr>{head}</tr>{''.join(rows)}</table>"
+
+
+def _preamble(options: Options, vehicles: dict[str, Vehicle]) -> str:
+    any_vehicle = next(iter(vehicles.values()))
+    source = html.escape(options.toml) if options.toml else "the embedded paper preset"
+    items = "".join(f"<li>{html.escape(a)}</li>" for a in ASSUMPTIONS)
+    mode = "quick (fewer seeds, coarser grids)" if options.quick else "full"
+    return (
+        f"<p>Vehicle: {source}; suspensions: {', '.join(vehicles)}; run: {mode}. "
+        "VCS = conventional springs, dampers and solid anti-roll bars; VKDS = kinetic dynamic "
+        "suspension.</p>"
+        f"<h2 id='assumptions'>Model assumptions</h2><ul>{items}</ul>"
+        "<h2 id='parameters'>Parameters and their provenance</h2>"
+        "<p>'paper': from the paper's parameter list. 'identified': not given by the paper; "
+        "identified so that the model reproduces the paper's published natural frequencies and "
+        "damping ratios (VCS within 0.2 %; VKDS body modes within 3 %, wheel modes within 7 %).</p>"
+        + _provenance_html(any_vehicle)
+    )
+
+
+def _parameters_section(vehicles: dict[str, Vehicle]) -> Section:
+    import pandas as pd
+
+    frame = pd.DataFrame(
+        {name: pd.Series(dict(v.params)) for name, v in vehicles.items()}
+    ).rename_axis("parameter")
+    frame["unit"] = [PARAMETERS[n].unit for n in frame.index]
+    frame["provenance"] = [PARAMETERS[n].provenance for n in frame.index]
+    return Section(
+        "parameters_table",
+        "Vehicle parameters (CSV)",
+        tables=[Table("parameters", frame, "Every parameter of the analysed vehicles, SI units.")],
+    )
+
+
+def reproduce(options: Options) -> Report:
+    """Run the whole analysis and write the report; see :func:`kds.report.run_report`."""
+    if options.jobs is not None:
+        # Read by the Rust thread pool when it first starts; set before any parallel call.
+        os.environ["RAYON_NUM_THREADS"] = str(options.jobs)
+    vehicles = options.vehicles()
+    builders = [lambda: _parameters_section(vehicles)]
+    builders[0].__name__ = "parameters"
+    return run_report(
+        "kds: modal and dynamic analysis of a vehicle with kinetic dynamic suspension",
+        builders,
+        options.out_dir,
+        preamble_html=_preamble(options, vehicles),
+        progress=options.progress,
+    )
