@@ -157,7 +157,8 @@ def _render(title: str, preamble_html: str, sections: Sequence[Section]) -> str:
             parts.append(f"<p>{html.escape(s.intro)}</p>")
         for t in s.tables:
             parts.append(
-                f"<p class='caption'>{html.escape(t.caption)} (<a href='tables/{t.name}.csv'>CSV</a>)</p>"
+                f"<p class='caption'>{html.escape(t.caption)} "
+                f"(<a href='tables/{t.name}.csv'>CSV</a>)</p>"
             )
             parts.append(
                 t.frame.to_html(index=t.index, float_format=lambda v: f"{v:.4g}", border=0)
