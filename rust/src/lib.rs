@@ -3,6 +3,7 @@
 
 pub mod error;
 pub mod integrate;
+pub mod modal;
 pub mod model;
 pub mod params;
 
