@@ -298,6 +298,14 @@ class Vehicle:
             _as_vector(u_rate if u_rate is not None else zeros),
         )
 
+    def modes(self, method: str = "eig", band_hz: Any = None, lines: str = "lumped", **options: Any):
+        """The modes of the linear model: ``method="eig"`` (eigen-decomposition of A),
+        ``"det"`` (certified roots of det(sI − Â(s))) or ``"paper"`` (Nelder–Mead on log|W(s)|).
+        See :func:`kds.modal.modes`; returns a :class:`kds.modal.ModalResult`."""
+        from kds.modal import modes
+
+        return modes(self, method=method, band_hz=band_hz, lines=lines, **options)
+
     def hydraulic_constants(self) -> dict[str, float]:
         """Derived hydraulic constants: piston areas, line inertance and resistance, gas volume
         V_g0 and accumulator compliance C_a, leakage conductance (SI)."""
