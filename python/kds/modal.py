@@ -55,6 +55,7 @@ __all__ = [
     "log_abs_det",
     "dlog_det",
     "lumped_poles",
+    "a_hat",
     "format_complex",
 ]
 
@@ -332,6 +333,44 @@ def dlog_det(vehicle: Vehicle, s: Any, lines: str = "lumped") -> np.ndarray:
     """``d/ds log det(sI − Â(s)) = tr(T⁻¹ T′)`` (Jacobi's formula), the shape of ``s``."""
     flat, shape = _points(s)
     return np.asarray(_core.modal_dlog_det(vehicle.core, flat, _lines(lines))).reshape(shape)
+
+
+def a_hat(vehicle: Vehicle, s: complex) -> np.ndarray:
+    """The paper's ``Â(s)`` (26×26; the 14×14 ``A`` for the VCS) built in NumPy from the linear
+    model and the lumped-line admittance ``Y(s)`` — the reference the Rust evaluation is checked
+    (and benchmarked) against.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    s : complex
+        A point of the s-plane (1/s).
+
+    Returns
+    -------
+    ndarray of complex
+    """
+    lin = vehicle.linearize()
+    nq = lin.M.shape[0]
+    if vehicle.suspension != "kds":
+        return lin.A.astype(complex)
+    h = vehicle.hydraulic_constants()
+    e_tilde = vehicle.params["E"] / vehicle.params["V_c0"]
+    y_p = 1.0 / (h["inertance"] * s + h["resistance"])
+    y_a = h["compliance"] * s
+    circuit = y_p * np.eye(2) - y_p**2 / (2 * y_p + y_a) * np.ones((2, 2))
+    Y = np.zeros((4, 4), dtype=complex)
+    for idx in ([0, 2], [1, 3]):  # (ft, rt) and (fb, rb)
+        Y[np.ix_(idx, idx)] = circuit
+    Minv = np.diag(1.0 / np.diag(lin.M))
+    out = np.zeros((2 * nq + 4, 2 * nq + 4), dtype=complex)
+    out[:nq, nq : 2 * nq] = np.eye(nq)
+    out[nq : 2 * nq, :nq] = -Minv @ lin.K
+    out[nq : 2 * nq, nq : 2 * nq] = -Minv @ lin.C
+    out[nq : 2 * nq, 2 * nq :] = Minv @ lin.G
+    out[2 * nq :, nq : 2 * nq] = e_tilde * lin.S
+    out[2 * nq :, 2 * nq :] = -e_tilde * (Y + lin.H_l)
+    return out
 
 
 def lumped_poles(vehicle: Vehicle) -> np.ndarray:

@@ -583,12 +583,14 @@ fn build_mode(model: &Model, lam: C64, v: &ModeVector, hydraulic: &ModalSystem) 
         e.fluid /= total;
     }
     let mut shape: [C64; 7] = std::array::from_fn(|j| q[j]);
-    let (k, big) = shape
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (i, c.norm()))
-        .fold((0, 0.0), |acc, x| if x.1 > acc.1 { x } else { acc });
+    // Normalize on the first entry within 1e-6 of the largest: ties (z_C = −z_D ...) are common
+    // and two methods must pick the same entry.
+    let big = shape.iter().map(|c| c.norm()).fold(0.0, f64::max);
     if big > 0.0 {
+        let k = shape
+            .iter()
+            .position(|c| c.norm() >= big * (1.0 - 1e-6))
+            .unwrap_or(0);
         let pivot = shape[k];
         for c in shape.iter_mut() {
             *c /= pivot;

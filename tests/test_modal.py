@@ -1,0 +1,233 @@
+"""Modal analysis: eig vs det roots, the argument-principle certificate, labels, the zero root,
+distributed → lumped lines, plots, CLI and bad input."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import kds
+import kds.cli
+from kds import modal
+from kds.errors import InvalidInputError, KdsError
+
+BAND = 30.0
+
+
+@pytest.fixture(scope="module")
+def vkds():
+    return kds.Vehicle.paper("kds")
+
+
+@pytest.fixture(scope="module")
+def vcs():
+    return kds.Vehicle.paper("conventional")
+
+
+@pytest.fixture(scope="module", params=["kds", "conventional"])
+def vehicle(request):
+    return kds.Vehicle.paper(request.param)
+
+
+def _close(a: complex, b: complex, rel: float) -> bool:
+    return abs(a - b) <= rel * max(abs(a), abs(b), 1.0)
+
+
+def test_eig_and_det_roots_agree(vehicle):
+    eig = vehicle.modes("eig", band_hz=BAND)
+    det = vehicle.modes("det", band_hz=BAND)
+    assert len(eig) == len(det) > 0
+    for a, b in zip(eig, det):
+        assert _close(a.eigenvalue, b.eigenvalue, 1e-8), (a.eigenvalue, b.eigenvalue)
+        assert a.label == b.label
+        # The same shape up to rounding (both normalized to 1 at the largest entry).
+        np.testing.assert_allclose(a.shape, b.shape, atol=1e-6)
+    # Every eigenvalue of the full A inside the disk is a root (the built-in check of MODEL.md).
+    lam = np.linalg.eigvals(vehicle.linearize().A)
+    inside = lam[np.abs(lam) <= 2 * math.pi * BAND]
+    assert len(det.roots) == len(inside)
+    for z in inside:
+        assert min(abs(det.roots - z)) <= 1e-6 * max(abs(z), 1.0)
+
+
+def test_certificate_counts_zeros_minus_poles(vkds, vcs):
+    res = vkds.modes("det")
+    assert res.winding + res.poles == len(res.roots)
+    # The six lumped poles: L s + R = 0 and C_a s (L s + R) + 2 = 0, once per circuit.
+    poles = modal.lumped_poles(vkds)
+    h = vkds.hydraulic_constants()
+    L, R, Ca = h["inertance"], h["resistance"], h["compliance"]
+    assert len(poles) == 6
+    for p in poles:
+        assert min(abs(L * p + R), abs(Ca * p * (L * p + R) + 2)) < 1e-9 * R
+    assert res.poles == int(np.sum(np.abs(poles) < 2 * math.pi * 30))
+    assert vcs.modes("det").poles == 0
+    # A band without the body modes: an annulus, certified on two circles.
+    annulus = vkds.modes("det", band_hz=(5.0, 30.0))
+    assert [m.label for m in annulus][:4] == ["hop-warp", "hop-left-right", "hop-front-rear", "hop-sync"]
+    assert annulus.winding + annulus.poles == len(annulus.roots) == 12
+
+
+def test_log_abs_det_equals_numpy_slogdet_of_the_26x26(vehicle):
+    points = np.array([-3 + 40j, 1 + 5j, -50 + 300j, 2.5 - 7j])
+    got = modal.log_abs_det(vehicle, points)
+    for s, value in zip(points, got):
+        T = s * np.eye(modal.a_hat(vehicle, s).shape[0]) - modal.a_hat(vehicle, s)
+        sign, ref = np.linalg.slogdet(T)
+        assert value == pytest.approx(ref, rel=1e-10, abs=1e-8)
+    # Any shape in, the same shape out.
+    grid = (np.linspace(-5, 1, 6)[:, None] + 1j * np.linspace(1, 50, 4)[None, :])
+    assert modal.log_abs_det(vehicle, grid).shape == (6, 4)
+    assert np.ndim(modal.log_abs_det(vehicle, 1 + 1j)) == 0
+
+
+def test_jacobi_derivative_is_the_derivative_of_log_det(vkds):
+    s, h = -2 + 30j, 1e-4
+    d = modal.dlog_det(vkds, s)
+    f = lambda z: modal.log_abs_det(vkds, z)  # noqa: E731
+    assert d.real == pytest.approx((f(s + h) - f(s - h)) / (2 * h), rel=1e-5)
+    assert -d.imag == pytest.approx((f(s + 1j * h) - f(s - 1j * h)) / (2 * h), rel=1e-5)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-200, 20), st.floats(0.1, 300))
+def test_conjugate_symmetry(re, im):
+    v = kds.Vehicle.paper()
+    a, b = modal.log_abs_det(v, np.array([complex(re, im), complex(re, -im)]))
+    assert a == pytest.approx(b, rel=1e-12, abs=1e-9)
+
+
+def test_vcs_body_modes_are_bounce_roll_pitch(vcs):
+    res = vcs.modes("eig")
+    body = [m for m in res if m.frequency_hz < 3]
+    assert [m.label for m in body] == ["bounce", "roll", "pitch"]
+    assert [round(m.frequency_hz, 2) for m in body] == [1.49, 1.53, 1.84]
+    wheels = [m for m in res if 5 < m.frequency_hz < 15]
+    assert sorted(m.label for m in wheels) == sorted(
+        ["hop-sync", "hop-front-rear", "hop-left-right", "hop-warp"]
+    )
+    for m in res:
+        assert sum(m.energy.values()) == pytest.approx(1.0)
+        assert m.energy["fluid"] == 0.0
+
+
+def test_vkds_spectrum_matches_the_known_values(vkds):
+    res = vkds.modes("eig")
+    f = {m.label: m.frequency_hz for m in res if m.label in ("bounce", "pitch", "roll")}
+    assert f["bounce"] == pytest.approx(1.493, abs=2e-3)
+    assert f["roll"] == pytest.approx(1.643, abs=2e-3)
+    assert f["pitch"] == pytest.approx(1.842, abs=2e-3)
+    hydraulic = sorted(m.frequency_hz for m in res if m.frequency_hz > 50)
+    assert hydraulic[0] == pytest.approx(103.3, abs=0.2)
+    assert hydraulic[-1] == pytest.approx(1695.5, abs=1.0)
+    assert all(m.label == "hydraulic" for m in res if m.frequency_hz > 50)
+    # 32 states: every root is accounted for (pairs twice, real roots once).
+    assert sum(1 if not m.oscillatory else 2 for m in res) == 32
+
+
+def test_zero_root_is_non_oscillatory_not_an_error(vkds):
+    for method in ("eig", "det"):
+        res = vkds.modes(method, band_hz=BAND)
+        zero = [m for m in res if m.eigenvalue == 0]
+        assert len(zero) == 1, method
+        assert zero[0].label == "non-oscillatory"
+        assert zero[0].frequency_hz == 0.0 and math.isnan(zero[0].damping_ratio)
+        slow = [m for m in res if m.label == "non-oscillatory" and m.eigenvalue != 0]
+        assert slow[0].eigenvalue.real == pytest.approx(-0.0042, abs=1e-4)
+        assert slow[0].damping_ratio == 1.0
+    # log|det| at the root itself is far below the landscape around it.
+    assert modal.log_abs_det(vkds, 0.0) < modal.log_abs_det(vkds, 1.0) - 10
+
+
+def test_distributed_lines_tend_to_lumped_as_lines_shorten(vkds):
+    """Same l_p in both models: the line's own compliance (∝ l_p) is what the lumped model
+    leaves out, so the roots must converge as l_p shrinks."""
+    errors = []
+    for l_p in (3.0, 0.3, 0.03):
+        v = vkds.replace(l_p=l_p)
+        lumped = v.modes("det", lines="lumped")
+        dist = v.modes("det", lines="distributed")
+        assert dist.winding + dist.poles == len(dist.roots) == len(lumped.roots)
+        errors.append(
+            max(abs(a.eigenvalue - b.eigenvalue) / max(abs(a.eigenvalue), 1.0) for a, b in zip(lumped, dist))
+        )
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[0] > 1e-4  # the long lines do matter ...
+    assert errors[2] < 1e-5  # ... and short ones do not
+
+
+def test_paper_method_reports_its_misses(vkds):
+    det = vkds.modes("det")
+    paper = vkds.modes("paper")
+    assert len(paper) + len(paper.missed) == len(det)
+    for m in paper:
+        assert min(abs(det.eigenvalues - m.eigenvalue)) < 1e-3 * max(abs(m.eigenvalue), 1.0)
+
+
+def test_to_frame_is_laid_out_like_table_1(vkds):
+    frame = vkds.modes("det").to_frame()
+    assert list(frame.index) == ["f (Hz)", "ζ", "z_s", "θ", "φ", "z_A", "z_B", "z_C", "z_D"]
+    assert "bounce" in frame.columns and "non-oscillatory" in frame.columns
+    assert frame.loc["z_s", "bounce"] == "1.00"
+    assert "i" in frame.loc["θ", "bounce"]
+    assert modal.format_complex(0.56 - 0.21j) == "0.56 − 0.21i"
+    numeric = vkds.modes("det").to_frame(numeric=True)
+    assert numeric.loc["f (Hz)", "bounce"] == pytest.approx(1.493, abs=1e-3)
+
+
+def test_plots_return_figures(vkds):
+    from matplotlib.figure import Figure
+
+    from kds.plots.modal import landscape, mode_shapes
+
+    res = vkds.modes("det")
+    fig = landscape(vkds, n=24, result=res)
+    assert isinstance(fig, Figure) and len(fig.axes) >= 2
+    assert isinstance(landscape(vkds, n=16, kind="contour", result=res), Figure)
+    assert isinstance(mode_shapes(res), Figure)
+    with pytest.raises(InvalidInputError):
+        landscape(vkds, kind="nope", result=res)
+
+
+def test_cli_modes(capsys, tmp_path):
+    assert kds.cli.main(["modes", "--suspension", "conventional"]) == 0
+    assert "bounce" in capsys.readouterr().out
+    assert kds.cli.main(["modes", "--method", "det", "--format", "json", "--band-hz", "12"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["winding"] + doc["poles"] == 2 * sum(1 for m in doc["modes"] if m["label"] != "non-oscillatory") + sum(
+        1 for m in doc["modes"] if m["label"] == "non-oscillatory"
+    )
+    assert kds.cli.main(["modes", "--format", "csv", "--method", "det"]) == 0
+    assert capsys.readouterr().out.startswith("mode,")
+    toml = tmp_path / "v.toml"
+    kds.Vehicle.paper().to_toml(toml)
+    assert kds.cli.main(["modes", "--toml", str(toml), "--method", "paper"]) == 0
+    assert "missed" in capsys.readouterr().out
+    assert kds.cli.main(["modes", "--band-hz", "5", "1"]) == 2  # an empty band: a kds error
+
+
+@pytest.mark.parametrize("band", [(0, 0), (-1, 10), (10, 5), (0, float("nan")), float("inf"), (1, 2, 3)])
+def test_bad_band_raises(vkds, band):
+    for method in ("eig", "det"):
+        with pytest.raises(InvalidInputError):
+            vkds.modes(method, band_hz=band)
+
+
+def test_bad_inputs_raise_kds_errors(vkds):
+    with pytest.raises(InvalidInputError):
+        modal.log_abs_det(vkds, np.array([1 + 1j, complex("nan")]))
+    with pytest.raises(InvalidInputError):
+        modal.log_abs_det(vkds, np.array([np.inf]))
+    with pytest.raises(InvalidInputError):
+        modal.log_abs_det(vkds, [1j], lines="wavy")
+    with pytest.raises(InvalidInputError):
+        vkds.modes("magic")
+    with pytest.raises(InvalidInputError):
+        vkds.modes("eig", lines="distributed")
+    with pytest.raises(KdsError):
+        kds.modal.modes(vkds, "det", grid=2)
