@@ -26,7 +26,11 @@ fn modal_kernels(c: &mut Criterion) {
     c.bench_function("faer_lu_det_32x32", |b| {
         b.iter(|| {
             let t = faer::Mat::<Complex64>::from_fn(n, n, |i, j| {
-                let d = if i == j { black_box(s) } else { Complex64::new(0.0, 0.0) };
+                let d = if i == j {
+                    black_box(s)
+                } else {
+                    Complex64::new(0.0, 0.0)
+                };
                 d - a[(i, j)]
             });
             t.partial_piv_lu();
@@ -35,13 +39,19 @@ fn modal_kernels(c: &mut Criterion) {
     c.bench_function("nalgebra_lu_det_32x32", |b| {
         b.iter(|| {
             let t = nalgebra::DMatrix::<Complex64>::from_fn(n, n, |i, j| {
-                let d = if i == j { black_box(s) } else { Complex64::new(0.0, 0.0) };
+                let d = if i == j {
+                    black_box(s)
+                } else {
+                    Complex64::new(0.0, 0.0)
+                };
                 d - a[(i, j)]
             });
             t.lu().determinant()
         })
     });
-    c.bench_function("eig_modes_vkds", |b| b.iter(|| eig_modes(black_box(&model))));
+    c.bench_function("eig_modes_vkds", |b| {
+        b.iter(|| eig_modes(black_box(&model)))
+    });
     let opts = SearchOptions::default();
     c.bench_function("certified_search_vkds_0_30hz", |b| {
         b.iter(|| det_search(black_box(&model), Lines::Lumped, &opts))

@@ -21,6 +21,10 @@
 //! wind(det T) + 2·wind(u): zeros minus poles, plus poles (u is entire, so its winding counts its
 //! zeros), and det T·u² = det(sI − A₃₂)·const is the 32×32 characteristic polynomial.
 
+// Index loops mirror the matrix formulas (rows and columns of X(s) by block); iterator
+// chains over two stack arrays at once would hide them.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{KdsError, Result};
 use crate::model::{Model, BETA, N_CHAMBERS, P_A1, Q_FT, WHEEL};
 use crate::params::Suspension;
