@@ -71,8 +71,11 @@ def main() -> None:
     slow = numpy_loop(vkds, grid)
     t_np = time.perf_counter() - t0
     err = np.max(np.abs(fast - slow))
-    print(f"log|det| on 200x200 grid: kds {t_kds * 1e3:8.2f} ms   numpy slogdet loop {t_np * 1e3:8.1f} ms"
-          f"   ratio {t_np / t_kds:6.1f}x   (max |difference| {err:.1e})")
+    print(
+        f"log|det| on 200x200 grid: kds {t_kds * 1e3:8.2f} ms   "
+        f"numpy slogdet loop {t_np * 1e3:8.1f} ms"
+        f"   ratio {t_np / t_kds:6.1f}x   (max |difference| {err:.1e})"
+    )
 
     _core.modal_search(vkds.core, 0.0, 30.0, "lumped", 48)
     runs = []
@@ -80,8 +83,11 @@ def main() -> None:
         t0 = time.perf_counter()
         res = _core.modal_search(vkds.core, 0.0, 30.0, "lumped", 48)
         runs.append(time.perf_counter() - t0)
-    print(f"certified det search, VKDS 0-30 Hz ({len(res['roots'])} roots, winding {res['winding']} "
-          f"+ {res['poles']} poles): median {statistics.median(runs) * 1e3:.2f} ms, best {min(runs) * 1e3:.2f} ms")
+    print(
+        f"certified det search, VKDS 0-30 Hz ({len(res['roots'])} roots, winding {res['winding']} "
+        f"+ {res['poles']} poles): median {statistics.median(runs) * 1e3:.2f} ms, "
+        f"best {min(runs) * 1e3:.2f} ms"
+    )
     full = []
     for _ in range(10):
         t0 = time.perf_counter()
@@ -90,8 +96,10 @@ def main() -> None:
     print(f"  the same through Vehicle.modes('det'): median {statistics.median(full) * 1e3:.2f} ms")
     t_eig = best_of(lambda: vkds.modes("eig"), 10)
     t_np_eig = best_of(lambda: np.linalg.eig(vkds.linearize().A), 10)
-    print(f"Vehicle.modes('eig') (faer, labels, energies): {t_eig * 1e3:.2f} ms; "
-          f"numpy.linalg.eig of A alone {t_np_eig * 1e3:.2f} ms")
+    print(
+        f"Vehicle.modes('eig') (faer, labels, energies): {t_eig * 1e3:.2f} ms; "
+        f"numpy.linalg.eig of A alone {t_np_eig * 1e3:.2f} ms"
+    )
     t_dist = best_of(lambda: vkds.modes("det", lines="distributed"), 5)
     print(f"certified search, distributed lines: {t_dist * 1e3:.2f} ms")
 

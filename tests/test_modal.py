@@ -42,7 +42,7 @@ def test_eig_and_det_roots_agree(vehicle):
     eig = vehicle.modes("eig", band_hz=BAND)
     det = vehicle.modes("det", band_hz=BAND)
     assert len(eig) == len(det) > 0
-    for a, b in zip(eig, det):
+    for a, b in zip(eig, det, strict=True):
         assert _close(a.eigenvalue, b.eigenvalue, 1e-8), (a.eigenvalue, b.eigenvalue)
         assert a.label == b.label
         # The same shape up to rounding (both normalized to 1 at the largest entry).
@@ -69,19 +69,24 @@ def test_certificate_counts_zeros_minus_poles(vkds, vcs):
     assert vcs.modes("det").poles == 0
     # A band without the body modes: an annulus, certified on two circles.
     annulus = vkds.modes("det", band_hz=(5.0, 30.0))
-    assert [m.label for m in annulus][:4] == ["hop-warp", "hop-left-right", "hop-front-rear", "hop-sync"]
+    assert [m.label for m in annulus][:4] == [
+        "hop-warp",
+        "hop-left-right",
+        "hop-front-rear",
+        "hop-sync",
+    ]
     assert annulus.winding + annulus.poles == len(annulus.roots) == 12
 
 
 def test_log_abs_det_equals_numpy_slogdet_of_the_26x26(vehicle):
     points = np.array([-3 + 40j, 1 + 5j, -50 + 300j, 2.5 - 7j])
     got = modal.log_abs_det(vehicle, points)
-    for s, value in zip(points, got):
+    for s, value in zip(points, got, strict=True):
         T = s * np.eye(modal.a_hat(vehicle, s).shape[0]) - modal.a_hat(vehicle, s)
         sign, ref = np.linalg.slogdet(T)
         assert value == pytest.approx(ref, rel=1e-10, abs=1e-8)
     # Any shape in, the same shape out.
-    grid = (np.linspace(-5, 1, 6)[:, None] + 1j * np.linspace(1, 50, 4)[None, :])
+    grid = np.linspace(-5, 1, 6)[:, None] + 1j * np.linspace(1, 50, 4)[None, :]
     assert modal.log_abs_det(vehicle, grid).shape == (6, 4)
     assert np.ndim(modal.log_abs_det(vehicle, 1 + 1j)) == 0
 
@@ -154,7 +159,10 @@ def test_distributed_lines_tend_to_lumped_as_lines_shorten(vkds):
         dist = v.modes("det", lines="distributed")
         assert dist.winding + dist.poles == len(dist.roots) == len(lumped.roots)
         errors.append(
-            max(abs(a.eigenvalue - b.eigenvalue) / max(abs(a.eigenvalue), 1.0) for a, b in zip(lumped, dist))
+            max(
+                abs(a.eigenvalue - b.eigenvalue) / max(abs(a.eigenvalue), 1.0)
+                for a, b in zip(lumped, dist, strict=True)
+            )
         )
     assert errors[0] > errors[1] > errors[2]
     assert errors[0] > 1e-4  # the long lines do matter ...
@@ -199,9 +207,9 @@ def test_cli_modes(capsys, tmp_path):
     assert "bounce" in capsys.readouterr().out
     assert kds.cli.main(["modes", "--method", "det", "--format", "json", "--band-hz", "12"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["winding"] + doc["poles"] == 2 * sum(1 for m in doc["modes"] if m["label"] != "non-oscillatory") + sum(
-        1 for m in doc["modes"] if m["label"] == "non-oscillatory"
-    )
+    assert doc["winding"] + doc["poles"] == 2 * sum(
+        1 for m in doc["modes"] if m["label"] != "non-oscillatory"
+    ) + sum(1 for m in doc["modes"] if m["label"] == "non-oscillatory")
     assert kds.cli.main(["modes", "--format", "csv", "--method", "det"]) == 0
     assert capsys.readouterr().out.startswith("mode,")
     toml = tmp_path / "v.toml"
@@ -211,7 +219,9 @@ def test_cli_modes(capsys, tmp_path):
     assert kds.cli.main(["modes", "--band-hz", "5", "1"]) == 2  # an empty band: a kds error
 
 
-@pytest.mark.parametrize("band", [(0, 0), (-1, 10), (10, 5), (0, float("nan")), float("inf"), (1, 2, 3)])
+@pytest.mark.parametrize(
+    "band", [(0, 0), (-1, 10), (10, 5), (0, float("nan")), float("inf"), (1, 2, 3)]
+)
 def test_bad_band_raises(vkds, band):
     for method in ("eig", "det"):
         with pytest.raises(InvalidInputError):

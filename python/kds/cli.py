@@ -41,26 +41,39 @@ def _modes(args: argparse.Namespace) -> int:
 
     if args.toml:
         base = Vehicle.from_toml(args.toml)
-        vehicle = base if base.suspension == args.suspension else base.replace(suspension=args.suspension)
+        vehicle = (
+            base if base.suspension == args.suspension else base.replace(suspension=args.suspension)
+        )
     else:
         vehicle = Vehicle.paper(args.suspension)
-    band = None if args.band_hz is None else (args.band_hz if len(args.band_hz) > 1 else args.band_hz[0])
+    band = (
+        None
+        if args.band_hz is None
+        else (args.band_hz if len(args.band_hz) > 1 else args.band_hz[0])
+    )
     result = modes(vehicle, method=args.method, band_hz=band, lines=args.lines)
     if args.format == "json":
         print(result.to_json())
     elif args.format == "csv":
         print(result.to_frame().to_csv(), end="")
     else:
-        band_text = "all" if result.band_hz is None else f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz"
-        print(f"{vehicle.suspension} vehicle, method {result.method}, {result.lines} lines, band {band_text}")
+        band_text = (
+            "all" if result.band_hz is None else f"{result.band_hz[0]:g}-{result.band_hz[1]:g} Hz"
+        )
+        print(
+            f"{vehicle.suspension} vehicle, method {result.method}, {result.lines} lines, "
+            f"band {band_text}"
+        )
         if result.winding is not None:
             print(
                 f"certificate: winding {result.winding} + poles {result.poles} = "
                 f"{result.winding + (result.poles or 0)} roots, found {len(result.roots)}"
             )
         if result.method == "paper":
-            print(f"Nelder-Mead missed {len(result.missed)} of the certified roots: "
-                  + ", ".join(f"{z:.4g}" for z in result.missed))
+            print(
+                f"Nelder-Mead missed {len(result.missed)} of the certified roots: "
+                + ", ".join(f"{z:.4g}" for z in result.missed)
+            )
         print(result.to_frame().to_string())
     return 0
 
@@ -68,7 +81,9 @@ def _modes(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="kds", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
-    spectrum = sub.add_parser("spectrum", help="eigenvalues of the linear model: f (Hz) and damping ratio")
+    spectrum = sub.add_parser(
+        "spectrum", help="eigenvalues of the linear model: f (Hz) and damping ratio"
+    )
     spectrum.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     spectrum.add_argument("--toml", help="vehicle file (default: the paper preset)")
     spectrum.set_defaults(run=_spectrum)
@@ -79,7 +94,10 @@ def build_parser() -> argparse.ArgumentParser:
     modes.add_argument("--lines", choices=("lumped", "distributed"), default="lumped")
     modes.add_argument("--format", choices=("table", "csv", "json"), default="table")
     modes.add_argument(
-        "--band-hz", type=float, nargs="+", metavar="F",
+        "--band-hz",
+        type=float,
+        nargs="+",
+        metavar="F",
         help="natural-frequency band: F_HI or F_LO F_HI (Hz; default all for eig, 0 30 otherwise)",
     )
     modes.set_defaults(run=_modes)

@@ -214,7 +214,7 @@ class ModalResult:
 
         rows = ["f (Hz)", "ζ", *_SHAPE_ROWS]
         data = {}
-        for name, m in zip(self._column_names(), self.modes):
+        for name, m in zip(self._column_names(), self.modes, strict=True):
             if numeric:
                 col: list[Any] = [m.frequency_hz, m.damping_ratio, *m.shape]
             else:
@@ -236,7 +236,9 @@ class ModalResult:
                     "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
                     "frequency_hz": m.frequency_hz,
                     "damping_ratio": None if math.isnan(m.damping_ratio) else m.damping_ratio,
-                    "shape": {d: [c.real, c.imag] for d, c in zip(SHAPE_DOFS, m.shape)},
+                    "shape": {
+                        d: [c.real, c.imag] for d, c in zip(SHAPE_DOFS, m.shape, strict=True)
+                    },
                     "energy": m.energy,
                 }
             )
@@ -480,7 +482,10 @@ def _paper(
     for s0 in starts:
         x0 = np.array([s0.real, s0.imag]) / scale
         opt = minimize(
-            objective, x0, method="Nelder-Mead", options={"xatol": 1e-10, "fatol": 1e-10, "maxiter": 2000}
+            objective,
+            x0,
+            method="Nelder-Mead",
+            options={"xatol": 1e-10, "fatol": 1e-10, "maxiter": 2000},
         )
         z = complex(opt.x[0], opt.x[1]) * scale
         if abs(z.imag) < 1e-6 * scale:
@@ -519,7 +524,12 @@ def _paper(
         info={
             "starts": len(starts),
             "spurious": spurious,
-            "max_error": max((abs(a.eigenvalue - b.eigenvalue) / max(abs(b.eigenvalue), 1.0)
-                              for a, b in zip(modes_found, matched)), default=0.0),
+            "max_error": max(
+                (
+                    abs(a.eigenvalue - b.eigenvalue) / max(abs(b.eigenvalue), 1.0)
+                    for a, b in zip(modes_found, matched, strict=True)
+                ),
+                default=0.0,
+            ),
         },
     )

@@ -163,10 +163,14 @@ class Vehicle:
     def _from_document(cls, doc: Mapping[str, Any], source: str) -> Vehicle:
         header = doc.get("vehicle", {})
         if not isinstance(header, Mapping) or "suspension" not in header:
-            raise InvalidParameterError(f'{source}: needs [vehicle] suspension = "kds" or "conventional"')
+            raise InvalidParameterError(
+                f'{source}: needs [vehicle] suspension = "kds" or "conventional"'
+            )
         unknown_header = set(header) - {"suspension"}
         if unknown_header:
-            raise InvalidParameterError(f"{source}: unknown key(s) in [vehicle]: {sorted(unknown_header)}")
+            raise InvalidParameterError(
+                f"{source}: unknown key(s) in [vehicle]: {sorted(unknown_header)}"
+            )
         params: dict[str, float] = {}
         for section, table in doc.items():
             if section == "vehicle":
@@ -203,7 +207,9 @@ class Vehicle:
             lines += ["", f"[{section}]"]
             for name in present:
                 spec = PARAMETERS[name]
-                lines.append(f"{name} = {_toml_float(self._params[name])}  # {spec.unit}; {spec.description}")
+                lines.append(
+                    f"{name} = {_toml_float(self._params[name])}  # {spec.unit}; {spec.description}"
+                )
         text = "\n".join(lines) + "\n"
         if path is not None:
             with open(path, "w", encoding="utf-8") as f:
@@ -227,7 +233,9 @@ class Vehicle:
             try:
                 return self._params[name]
             except KeyError:
-                raise AttributeError(f"{name} is not set on this {self._suspension} vehicle") from None
+                raise AttributeError(
+                    f"{name} is not set on this {self._suspension} vehicle"
+                ) from None
         raise AttributeError(name)
 
     def __repr__(self) -> str:
@@ -298,7 +306,9 @@ class Vehicle:
             _as_vector(u_rate if u_rate is not None else zeros),
         )
 
-    def modes(self, method: str = "eig", band_hz: Any = None, lines: str = "lumped", **options: Any):
+    def modes(
+        self, method: str = "eig", band_hz: Any = None, lines: str = "lumped", **options: Any
+    ):
         """The modes of the linear model: ``method="eig"`` (eigen-decomposition of A),
         ``"det"`` (certified roots of det(sI − Â(s))) or ``"paper"`` (Nelder–Mead on log|W(s)|).
         See :func:`kds.modal.modes`; returns a :class:`kds.modal.ModalResult`."""

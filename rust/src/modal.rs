@@ -940,50 +940,7 @@ impl ModalSystem {
             }
             v
         };
-        // Landscape minima on the upper half of the band's square; deflated Newton from each.
-        let n = opts.grid.max(8);
-        let grid: Vec<Vec<f64>> = (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| self.log_abs_det(self.grid_point(i, j, n, r_hi)))
-                    .collect()
-            })
-            .collect();
-        for i in 1..n - 1 {
-            for j in 1..n - 1 {
-                let v = grid[i][j];
-                let minimum = (-1i64..=1).all(|di| {
-                    (-1i64..=1).all(|dj| {
-                        (di == 0 && dj == 0)
-                            || v <= grid[(i as i64 + di) as usize][(j as i64 + dj) as usize]
-                    })
-                });
-                if minimum {
-                    let known = all(&upper);
-                    if let Some(r) = self.newton(self.grid_point(i, j, n, r_hi), &known, &mut iters)
-                    {
-                        add(r, &mut upper);
-                    }
-                }
-            }
-        }
         let in_band = |r: &C64, lo: f64, hi: f64| r.norm() >= lo && r.norm() <= hi;
-        // Radii that keep clear of every root found (a root on the contour breaks the count).
-        let roots_all = all(&upper);
-        let nudge = |r: f64| {
-            let mut r = r;
-            for _ in 0..20 {
-                if roots_all
-                    .iter()
-                    .all(|z| (z.norm() - r).abs() > 1e-6 * r.max(1.0))
-                {
-                    break;
-                }
-                r *= 1.0 + 1e-5;
-            }
-            r
-        };
-        let (r_lo, r_hi) = (if r_lo > 0.0 { nudge(r_lo) } else { 0.0 }, nudge(r_hi));
         let det_phase = |s: C64| {
             let e = self.eval_phase(s);
             e.log_abs.is_finite().then_some(e.phase)
@@ -992,33 +949,84 @@ impl ModalSystem {
             let u = self.pole_function(s);
             (u.norm() > 0.0 && u.norm().is_finite()).then(|| u / u.norm())
         };
-        let mut wind = winding(&det_phase, r_hi, &region)?;
-        let mut poles = 0;
-        if self.has_hydraulics() {
-            poles += 2 * winding(&pole_phase, r_hi, &region)?;
-        }
-        if r_lo > 0.0 {
-            wind -= winding(&det_phase, r_lo, &region)?;
-            if self.has_hydraulics() {
-                poles -= 2 * winding(&pole_phase, r_lo, &region)?;
+        // Landscape minima on the upper half of the band's square, deflated Newton from each,
+        // then the count; a miss refines the landscape (2×, 4×) before giving up.
+        let mut level = 0;
+        let (roots, wind, poles, radii) = loop {
+            let n = opts.grid.max(8) << level;
+            let grid: Vec<Vec<f64>> = (0..n)
+                .map(|i| {
+                    (0..n)
+                        .map(|j| self.log_abs_det(self.grid_point(i, j, n, r_hi)))
+                        .collect()
+                })
+                .collect();
+            for i in 1..n - 1 {
+                for j in 1..n - 1 {
+                    let v = grid[i][j];
+                    let minimum = (-1i64..=1).all(|di| {
+                        (-1i64..=1).all(|dj| {
+                            (di == 0 && dj == 0)
+                                || v <= grid[(i as i64 + di) as usize][(j as i64 + dj) as usize]
+                        })
+                    });
+                    if minimum {
+                        let known = all(&upper);
+                        let seed = self.grid_point(i, j, n, r_hi);
+                        if let Some(r) = self.newton(seed, &known, &mut iters) {
+                            add(r, &mut upper);
+                        }
+                    }
+                }
             }
-        }
-        let mut roots: Vec<C64> = roots_all
-            .into_iter()
-            .filter(|r| in_band(r, r_lo, r_hi))
-            .collect();
-        roots.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
-        let count = wind + poles;
-        if count != roots.len() as i64 {
-            return Err(KdsError::Convergence {
-                region,
-                reason: format!(
-                    "the argument principle counts {count} roots (winding {wind} + {poles} poles) \
-                     but the search found {}",
-                    roots.len()
-                ),
-            });
-        }
+            // Radii that keep clear of every root found (a root on the contour breaks the count).
+            let roots_all = all(&upper);
+            let nudge = |r: f64| {
+                let mut r = r;
+                for _ in 0..20 {
+                    if roots_all
+                        .iter()
+                        .all(|z| (z.norm() - r).abs() > 1e-6 * r.max(1.0))
+                    {
+                        break;
+                    }
+                    r *= 1.0 + 1e-5;
+                }
+                r
+            };
+            let (lo, hi) = (if r_lo > 0.0 { nudge(r_lo) } else { 0.0 }, nudge(r_hi));
+            let mut wind = winding(&det_phase, hi, &region)?;
+            let mut poles = 0;
+            if self.has_hydraulics() {
+                poles += 2 * winding(&pole_phase, hi, &region)?;
+            }
+            if lo > 0.0 {
+                wind -= winding(&det_phase, lo, &region)?;
+                if self.has_hydraulics() {
+                    poles -= 2 * winding(&pole_phase, lo, &region)?;
+                }
+            }
+            let mut roots: Vec<C64> = roots_all
+                .into_iter()
+                .filter(|r| in_band(r, lo, hi))
+                .collect();
+            roots.sort_by(|a, b| a.norm().total_cmp(&b.norm()).then(a.im.total_cmp(&b.im)));
+            let count = wind + poles;
+            if count == roots.len() as i64 {
+                break (roots, wind, poles, (lo, hi));
+            }
+            if level == 2 {
+                return Err(KdsError::Convergence {
+                    region,
+                    reason: format!(
+                        "the argument principle counts {count} roots (winding {wind} + {poles} \
+                         poles) but the search found {} (landscape grids up to {n}×{n})",
+                        roots.len()
+                    ),
+                });
+            }
+            level += 1;
+        };
         let mut modes: Vec<Mode> = roots
             .iter()
             .filter(|r| r.im >= 0.0)
@@ -1030,7 +1038,7 @@ impl ModalSystem {
             modes,
             winding: wind,
             poles,
-            radii: (r_lo, r_hi),
+            radii,
             newton_iterations: iters,
         })
     }
@@ -1224,6 +1232,29 @@ mod tests {
                 det_search(&model, Lines::Lumped, &opts),
                 Err(KdsError::InvalidInput { .. })
             ));
+        }
+    }
+}
+
+#[cfg(test)]
+mod certificate_tests {
+    use super::*;
+    use crate::params::Params;
+
+    #[test]
+    fn a_search_without_seeds_fails_loudly_naming_the_band() {
+        let model = Model::new(Suspension::Kds, Params::paper()).expect("paper preset");
+        let sys = ModalSystem::new(&model, Lines::Lumped);
+        let opts = SearchOptions {
+            grid: 8,
+            ..SearchOptions::default()
+        };
+        match sys.search(&model, &[], &opts) {
+            Err(KdsError::Convergence { region, reason }) => {
+                assert!(region.contains("0–30 Hz"), "{region}");
+                assert!(reason.contains("argument principle counts 20"), "{reason}");
+            }
+            other => panic!("expected a ConvergenceError, got {other:?}"),
         }
     }
 }

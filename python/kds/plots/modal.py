@@ -68,7 +68,9 @@ def landscape(
         if panel == "surface":
             ax = fig.add_subplot(1, len(panels), k, projection="3d")
             ax.plot_surface(RE, IM, Z, cmap="viridis", linewidth=0, antialiased=False)
-            z_roots = log_abs_det(vehicle, roots, lines) / math.log(10) if roots.size else roots.real
+            z_roots = (
+                log_abs_det(vehicle, roots, lines) / math.log(10) if roots.size else roots.real
+            )
             z_roots = np.where(np.isfinite(z_roots), z_roots, Z.min())
             ax.scatter(roots.real, roots.imag, z_roots, color="red", s=18, depthshade=False)
             ax.set_zlabel("log10 |W(s)|")
@@ -113,7 +115,9 @@ def mode_shapes(result: ModalResult, which: Sequence[int] | None = None, ncols: 
         try:
             chosen = [modes[i] for i in which]
         except (IndexError, TypeError):
-            raise InvalidInputError(f"which: indices into {len(modes)} modes, got {which!r}") from None
+            raise InvalidInputError(
+                f"which: indices into {len(modes)} modes, got {which!r}"
+            ) from None
     if not chosen:
         raise InvalidInputError("no mode to draw")
     ncols = max(1, min(ncols, len(chosen)))
