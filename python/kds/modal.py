@@ -16,7 +16,17 @@ Three ways to the modes of a vehicle:
 ``method="paper"``
     Nelder–Mead (:func:`scipy.optimize.minimize`) on ``log|W(s)|``, ``W = |det(Â(s) − sI)|``,
     started from the grid minima, as the paper did with MATLAB's ``fminsearch``; the roots it
-    does not reach are listed in :attr:`ModalResult.missed` (compared against ``det``).
+    does not reach are listed in :attr:`ModalResult.missed` (compared against ``det``). Its modes
+    carry the Nelder–Mead eigenvalue with the shape and label of the matching certified root.
+
+Distributed lines: each line chamber → accumulator is a uniform transmission line (MODEL.md §4)
+with the damper valve ``R_v`` lumped at its chamber end, i.e. the transmission matrix
+``[[1, R_v], [0, 1]] · [[cosh Γ, Z_c sinh Γ], [sinh Γ/Z_c, cosh Γ]]``; the two lines of a circuit
+meet at the accumulator node (admittance ``C_a s``). Its ``Y(s)`` has infinitely many poles (the
+zeros of ``b (2a + b C_a s)``, ``[a b; c d]`` the line's transmission matrix); the certificate
+counts those inside the band by the winding number of that entire function. The lumped model
+leaves out the line's own fluid compliance ``A_p l_p / E`` (2.4 × a chamber's on the preset), so
+the two differ for 3 m lines and agree as ``l_p`` shrinks.
 
 A "band" is a natural-frequency range: the roots with ``f_lo ≤ |s|/2π ≤ f_hi`` (the disk or
 annulus of the s-plane, which is what the certificate's contour encloses).
