@@ -326,6 +326,60 @@ impl ModalSystem {
         t.b * (2.0 * t.a + t.b * self.acc_compliance * s)
     }
 
+    /// u and du/ds.
+    fn pole_function_and_derivative(&self, s: C64) -> (C64, C64) {
+        let t = self.two_port(s);
+        let ca = self.acc_compliance;
+        let w = 2.0 * t.a + t.b * ca * s;
+        let dw = 2.0 * t.da + t.db * ca * s + t.b * ca;
+        (t.b * w, t.db * w + t.b * dw)
+    }
+
+    /// Zeros of u (poles of Y) near the band: Newton on u from the minima of log|u| on a grid.
+    fn poles_near(&self, r: f64, n: usize) -> Vec<C64> {
+        let mut found: Vec<C64> = Vec::new();
+        let grid: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| self.pole_function(self.grid_point(i, j, n, r)).norm().ln())
+                    .collect()
+            })
+            .collect();
+        for i in 1..n - 1 {
+            for j in 0..n - 1 {
+                let v = grid[i][j];
+                let minimum = (-1i64..=1).all(|di| {
+                    (-1i64..=1).all(|dj| {
+                        let jj = (j as i64 + dj).unsigned_abs() as usize;
+                        (di == 0 && dj == 0) || v <= grid[(i as i64 + di) as usize][jj]
+                    })
+                });
+                if !minimum {
+                    continue;
+                }
+                let mut z = self.grid_point(i, j, n, r);
+                for _ in 0..60 {
+                    let (u, du) = self.pole_function_and_derivative(z);
+                    if du == ZERO {
+                        break;
+                    }
+                    let step = u / du;
+                    z -= step;
+                    if step.norm() <= 1e-12 * z.norm() + 1e-14 {
+                        if !found
+                            .iter()
+                            .any(|p| (p - z).norm() <= 1e-8 * z.norm() + 1e-12)
+                        {
+                            found.push(z);
+                        }
+                        break;
+                    }
+                }
+            }
+        }
+        found
+    }
+
     /// The circuit admittance Y = α I₂ − β J₂ (and α', β'), and the accumulator transfer
     /// P_acc = γ (P_j + P_k), γ = 1 / (2a + b C_a s).
     fn admittance(&self, s: C64) -> (C64, C64, C64, C64, C64) {
@@ -954,6 +1008,19 @@ impl ModalSystem {
         let mut level = 0;
         let (roots, wind, poles, radii) = loop {
             let n = opts.grid.max(8) << level;
+            // Lightly damped line modes of the distributed model sit next to poles of Y, where the
+            // landscape's minimum hides beside the pole's spike: seed around each pole too.
+            if level > 0 && self.has_hydraulics() {
+                for p in self.poles_near(r_hi, n) {
+                    for k in 0..8 {
+                        let dir = C64::from_polar(1e-3 * p.norm().max(1.0), PI * k as f64 / 4.0);
+                        let known = all(&upper);
+                        if let Some(r) = self.newton(p + dir, &known, &mut iters) {
+                            add(r, &mut upper);
+                        }
+                    }
+                }
+            }
             let grid: Vec<Vec<f64>> = (0..n)
                 .map(|i| {
                     (0..n)
@@ -962,12 +1029,14 @@ impl ModalSystem {
                 })
                 .collect();
             for i in 1..n - 1 {
-                for j in 1..n - 1 {
+                // Row j = 0 is the real axis: its neighbour below is the mirror of the one above
+                // (log|det| is symmetric under s → s̄), so real roots get seeds too.
+                for j in 0..n - 1 {
                     let v = grid[i][j];
                     let minimum = (-1i64..=1).all(|di| {
                         (-1i64..=1).all(|dj| {
-                            (di == 0 && dj == 0)
-                                || v <= grid[(i as i64 + di) as usize][(j as i64 + dj) as usize]
+                            let jj = (j as i64 + dj).unsigned_abs() as usize;
+                            (di == 0 && dj == 0) || v <= grid[(i as i64 + di) as usize][jj]
                         })
                     });
                     if minimum {
@@ -1242,19 +1311,16 @@ mod certificate_tests {
     use crate::params::Params;
 
     #[test]
-    fn a_search_without_seeds_fails_loudly_naming_the_band() {
+    fn without_eigenvalue_seeds_the_landscape_and_pole_seeds_still_certify() {
         let model = Model::new(Suspension::Kds, Params::paper()).expect("paper preset");
         let sys = ModalSystem::new(&model, Lines::Lumped);
         let opts = SearchOptions {
-            grid: 8,
+            grid: 16,
             ..SearchOptions::default()
         };
-        match sys.search(&model, &[], &opts) {
-            Err(KdsError::Convergence { region, reason }) => {
-                assert!(region.contains("0–30 Hz"), "{region}");
-                assert!(reason.contains("argument principle counts 20"), "{reason}");
-            }
-            other => panic!("expected a ConvergenceError, got {other:?}"),
-        }
+        let res = sys.search(&model, &[], &opts).expect("certified");
+        let (eig, _) = eigen(&model).expect("eig");
+        let inside = eig.iter().filter(|l| l.norm() <= 2.0 * PI * 30.0).count();
+        assert_eq!(res.roots.len(), inside);
     }
 }
