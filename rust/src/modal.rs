@@ -1011,12 +1011,19 @@ impl ModalSystem {
             // Lightly damped line modes of the distributed model sit next to poles of Y, where the
             // landscape's minimum hides beside the pole's spike: seed around each pole too.
             if level > 0 && self.has_hydraulics() {
-                for p in self.poles_near(r_hi, n) {
-                    for k in 0..8 {
-                        let dir = C64::from_polar(1e-3 * p.norm().max(1.0), PI * k as f64 / 4.0);
-                        let known = all(&upper);
-                        if let Some(r) = self.newton(p + dir, &known, &mut iters) {
-                            add(r, &mut upper);
+                // ... and around every root found: roots of the two near-identical circuits
+                // come in tight clusters, which deflated Newton separates.
+                let mut centres = self.poles_near(r_hi, n);
+                centres.extend(upper.iter().copied());
+                for p in centres {
+                    for (k, size) in [1e-5, 1e-3, 1e-2].iter().enumerate() {
+                        for q in 0..4 {
+                            let angle = PI * (q as f64 / 2.0 + k as f64 / 8.0);
+                            let dir = C64::from_polar(size * p.norm().max(1.0), angle);
+                            let known = all(&upper);
+                            if let Some(r) = self.newton(p + dir, &known, &mut iters) {
+                                add(r, &mut upper);
+                            }
                         }
                     }
                 }
