@@ -5,11 +5,21 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["Model", "__version__", "parameter_specs"]
+__all__ = [
+    "Model",
+    "__version__",
+    "parameter_specs",
+    "modal_eig",
+    "modal_log_abs_det",
+    "modal_dlog_det",
+    "modal_search",
+    "modal_lumped_poles",
+]
 
 __version__: str
 
 _F64 = npt.NDArray[np.float64]
+_C128 = npt.NDArray[np.complex128]
 
 @final
 class Model:
@@ -32,3 +42,11 @@ class Model:
     def power_balance(self, x: _F64, u: _F64, u_rate: _F64) -> dict[str, float]: ...
 
 def parameter_specs() -> list[dict[str, Any]]: ...
+
+def modal_eig(model: Model) -> list[dict[str, Any]]: ...
+def modal_log_abs_det(model: Model, s: _C128, lines: str) -> _F64: ...
+def modal_dlog_det(model: Model, s: _C128, lines: str) -> _C128: ...
+def modal_search(
+    model: Model, f_lo: float, f_hi: float, lines: str, grid: int = 48
+) -> dict[str, Any]: ...
+def modal_lumped_poles(model: Model) -> _C128: ...

@@ -4,6 +4,7 @@
 pub mod error;
 pub mod integrate;
 pub mod linear;
+pub mod modal;
 pub mod model;
 pub mod params;
 
