@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kds.parameters import PARAMETERS
-from kds.report import Report, Section, Table, run_report
+from kds.report import Figure, Report, Section, Table, run_report
 from kds.vehicle import Vehicle
 
 __all__ = ["Options", "reproduce", "ASSUMPTIONS"]
@@ -119,14 +119,111 @@ def _parameters_section(vehicles: dict[str, Vehicle]) -> Section:
     )
 
 
+NAMES = {"conventional": "VCS", "kds": "VKDS"}
+
+
+def _pct(new: float, old: float) -> str:
+    return f"{100.0 * (new - old) / old:+.1f} %"
+
+
+def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
+    import numpy as np
+
+    from kds.plots import modal as modal_plots
+
+    section = Section(
+        "modes",
+        "Modal analysis (the paper's Table 1)",
+        intro="Natural frequencies, damping ratios and mode shapes below 30 Hz, from the "
+        "eigenvalues of the linear model (eig) and from the certified roots of "
+        "det(sI − Â(s)) (det, the paper's formulation); the two must agree.",
+    )
+    body = {}
+    for name, vehicle in vehicles.items():
+        tag = NAMES[name]
+        eig = vehicle.modes("eig", band_hz=30.0)
+        det = vehicle.modes("det", band_hz=(0.0, 30.0))
+        paper = vehicle.modes("paper", band_hz=(0.0, 30.0))
+        pairs = [m.eigenvalue for m in eig if m.oscillatory]
+        found = [m.eigenvalue for m in det if m.oscillatory]
+        mismatch = max(
+            (min(abs(z - w) / abs(z) for w in found) for z in pairs), default=float("nan")
+        )
+        section.numbers[f"{tag}_eig_det_max_rel_diff"] = float(mismatch)
+        section.numbers[f"{tag}_det_roots"] = float(len(det.roots))
+        section.numbers[f"{tag}_paper_missed"] = float(len(paper.missed))
+        section.tables.append(
+            Table(
+                f"modes_{name}",
+                eig.to_frame(),
+                f"{tag}: modes below 30 Hz (eig). The det search found {len(det.roots)} roots in "
+                f"0–30 Hz, certified by the argument principle (winding {det.winding} + "
+                f"{det.poles} poles of Y(s)); largest relative difference of eig and det "
+                f"roots {mismatch:.1e}. Nelder–Mead on |W(s)| as in the paper missed "
+                f"{len(paper.missed)} of the certified modes.",
+            )
+        )
+        for label in ("bounce", "pitch", "roll"):
+            found_modes = eig.by_label(label)
+            if found_modes:
+                m = found_modes[0]
+                body[(tag, label)] = m
+                section.numbers[f"{tag}_{label}_hz"] = m.frequency_hz
+                section.numbers[f"{tag}_{label}_zeta"] = m.damping_ratio
+        fig = modal_plots.mode_shapes(eig, which=[i for i, m in enumerate(eig) if m.oscillatory])
+        section.figures.append(
+            Figure(
+                f"mode_shapes_{name}",
+                fig,
+                f"{tag}: mode shapes on [z_s, θ, φ, z_A..z_D], normalized to 1 at the largest "
+                "entry (real parts; the table gives the complex values).",
+            )
+        )
+    if len(vehicles) == 2:
+        sentences = []
+        for label in ("bounce", "pitch", "roll"):
+            if ("VCS", label) in body and ("VKDS", label) in body:
+                a, b = body[("VCS", label)], body[("VKDS", label)]
+                sentences.append(
+                    f"{label}: VCS {a.frequency_hz:.3f} Hz (ζ = {a.damping_ratio:.3f}), VKDS "
+                    f"{b.frequency_hz:.3f} Hz (ζ = {b.damping_ratio:.3f}), "
+                    f"{_pct(b.frequency_hz, a.frequency_hz)} in frequency"
+                )
+        section.intro += " Body modes — " + "; ".join(sentences) + "."
+    if "kds" in vehicles:
+        vkds = vehicles["kds"]
+        det = vkds.modes("det", band_hz=(0.0, 30.0))
+        n = 60 if options.quick else 160
+        fig = modal_plots.landscape(vkds, band_hz=30.0, n=n, result=det)
+        lam = np.array([m.eigenvalue for m in det if m.oscillatory])
+        section.figures.append(
+            Figure(
+                "landscape_vkds",
+                fig,
+                f"VKDS: log10|W(s)| = log10|det(Â(s) − sI)| over the upper s-plane up to 30 Hz "
+                f"({n} × {n} grid), the paper's Fig. 5; its {len(lam)} oscillatory roots "
+                f"(from {np.abs(lam).min() / (2 * np.pi):.2f} to "
+                f"{np.abs(lam).max() / (2 * np.pi):.2f} Hz) are marked.",
+            )
+        )
+    return section
+
+
+def _named(name: str, build):
+    build.__name__ = name
+    return build
+
+
 def reproduce(options: Options) -> Report:
     """Run the whole analysis and write the report; see :func:`kds.report.run_report`."""
     if options.jobs is not None:
         # Read by the Rust thread pool when it first starts; set before any parallel call.
         os.environ["RAYON_NUM_THREADS"] = str(options.jobs)
     vehicles = options.vehicles()
-    builders = [lambda: _parameters_section(vehicles)]
-    builders[0].__name__ = "parameters"
+    builders = [
+        _named("parameters", lambda: _parameters_section(vehicles)),
+        _named("modes", lambda: _modal_section(vehicles, options)),
+    ]
     return run_report(
         "kds: modal and dynamic analysis of a vehicle with kinetic dynamic suspension",
         builders,
