@@ -6,6 +6,8 @@ pub mod integrate;
 pub mod linear;
 pub mod model;
 pub mod params;
+pub mod ride;
+pub mod road;
 
 #[cfg(feature = "python")]
 mod python;
