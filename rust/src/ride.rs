@@ -12,11 +12,13 @@
 //! Monte Carlo: the weighting filter's states are appended to the vehicle's (driven by the
 //! continuous output), and the whole system is discretized exactly with a first-order hold
 //! (`linear::Discretized`): the only approximation left is the piecewise-linear road between
-//! samples. Each seed starts at equilibrium and a warm-up is discarded.
+//! samples. Each seed's tracks lie on the FFT grid of the run (`road::grid_tracks`) and are
+//! sampled by inverse FFT, the rear wheels exactly delayed. Each seed starts at equilibrium
+//! and a warm-up is discarded.
 
 use crate::error::{KdsError, Result};
 use crate::linear::{balance, Discretized, Hold};
-use crate::road::{tracks, Sampler, SpatialPsd, Synthesis};
+use crate::road::{grid_tracks, sample_fft_pair, SpatialPsd, Synthesis};
 use crate::Model;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -383,8 +385,6 @@ pub struct MonteCarlo {
     pub duration: f64,
     /// Discarded start (s), so the transient from the equilibrium start has died out.
     pub warmup: f64,
-    /// Cosines per track.
-    pub components: usize,
 }
 
 /// The discretized vehicle (+ weighting filter) with its output, in flat row-major form for an
@@ -475,6 +475,31 @@ impl Stepper {
     }
 }
 
+/// The four wheel inputs of one seed at samples t_k = k dt, k < M (a power of two ≥ `samples`):
+/// grid tracks of period M v dt (so nothing repeats within the run), sampled by two inverse
+/// FFTs; the rear inputs are the front tracks at x − (a + b), exact (a phase per component).
+/// Returns [z_A, z_B, z_C, z_D], each of length M.
+pub fn wheel_inputs_fft(
+    sys: &RideSystem,
+    road: &RoadInput,
+    dt: f64,
+    samples: usize,
+    seed: u64,
+) -> Result<[Vec<f64>; 4]> {
+    let m = samples.max(2).next_power_of_two();
+    let dx = road.speed * dt;
+    let period = m as f64 * dx;
+    let coherence = road.coherence.map(|g| g as &dyn Fn(f64) -> f64);
+    let [l, r] = grid_tracks(&road.psd, road.band, period, seed, coherence);
+    let mut buf = vec![Complex64::new(0.0, 0.0); m];
+    let mut z: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; m]);
+    let [za, zb, zc, zd] = &mut z;
+    let wb = sys.wheelbase;
+    sample_fft_pair(&l, 0.0, &l, wb, period, &mut buf, za, zc)?;
+    sample_fft_pair(&r, 0.0, &r, wb, period, &mut buf, zb, zd)?;
+    Ok(z)
+}
+
 /// Mean square of the output over `duration` after `warmup`, for one seed.
 pub fn monte_carlo_mean_square(
     stepper: &Stepper,
@@ -483,28 +508,22 @@ pub fn monte_carlo_mean_square(
     opts: &MonteCarlo,
     seed: u64,
 ) -> Result<f64> {
-    let syn = Synthesis::new(road.band, opts.components)?;
-    let coherence = road.coherence.map(|g| g as &dyn Fn(f64) -> f64);
-    let tr = tracks(&road.psd, &syn, seed, coherence);
-    let wb = sys.wheelbase;
-    let mut sampler = Sampler::new(&tr, &[0.0, 0.0, wb, wb], 0.0, road.speed * opts.dt);
     let n_warm = (opts.warmup / opts.dt).round() as usize;
     let n_rec = (opts.duration / opts.dt).round() as usize;
+    let [za, zb, zc, zd] = wheel_inputs_fft(sys, road, opts.dt, n_warm + n_rec + 1, seed)?;
     let n = stepper.n_states();
     let mut x = vec![0.0; n];
     let mut next = vec![0.0; n];
     let mut uu = [0.0; 8];
-    let mut u = [0.0; 4];
-    sampler.next(&mut u);
     let mut sum = 0.0;
     for k in 0..n_warm + n_rec {
+        let u = [za[k], zb[k], zc[k], zd[k]];
         if k >= n_warm {
             let y = stepper.output(&x, &u);
             sum += y * y;
         }
         uu[..4].copy_from_slice(&u);
-        sampler.next(&mut u);
-        uu[4..].copy_from_slice(&u);
+        uu[4..].copy_from_slice(&[za[k + 1], zb[k + 1], zc[k + 1], zd[k + 1]]);
         stepper.step(&x, &uu, &mut next);
         std::mem::swap(&mut x, &mut next);
     }
@@ -558,7 +577,17 @@ pub fn monte_carlo_rms(
 ) -> Result<Vec<f64>> {
     road.check()?;
     opts.check()?;
-    Synthesis::new(road.band, opts.components)?;
+    let dx = road.speed * opts.dt;
+    if dx * road.band.1 >= 0.5 {
+        return Err(KdsError::invalid_input(
+            "dt",
+            format!(
+                "{} s samples the road every {dx:.4} m at {} m/s, too coarse for the band's \
+                 upper limit {} cycles/m (needs v dt < 1/(2 n_hi))",
+                opts.dt, road.speed, road.band.1
+            ),
+        ));
+    }
     let stepper = Stepper::new(sys, weighting, opts.dt)?;
     seeds
         .par_iter()
@@ -669,7 +698,6 @@ mod tests {
             dt: 0.002,
             duration: 20.0,
             warmup: 3.0,
-            components: 1024,
         };
         let seeds: Vec<u64> = (0..24).collect();
         let ms: Vec<f64> = monte_carlo_rms(&sys, &road, Weighting::None, &opts, &seeds)

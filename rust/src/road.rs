@@ -242,9 +242,7 @@ impl Track {
             .sum()
     }
 
-    /// z at x0, x0 + dx, ... into `out`, by rotating phasors (one complex multiply per
-    /// component and sample instead of a cosine), re-anchored every `REANCHOR` samples so
-    /// rounding cannot accumulate.
+    /// z at x0, x0 + dx, ... into `out`, by the recurrence of `Sampler`.
     pub fn sample(&self, x0: f64, dx: f64, out: &mut [f64]) {
         let mut sampler = Sampler::new(std::slice::from_ref(self), &[0.0], x0, dx);
         let mut z = [0.0];
@@ -255,10 +253,170 @@ impl Track {
     }
 }
 
-const REANCHOR: usize = 1024;
+impl Track {
+    /// A track on the frequency grid n_m = m / period (cycles/m) of the band, so that the
+    /// profile has period `period` (m) and can be sampled by one inverse FFT (see
+    /// `sample_fft`). Amplitude |c_m|² = 2 ∫ G_d dn over the grid cell [n_m ± Δn/2] ∩ band
+    /// (so the displacement variance is exact); uniform random phase.
+    pub fn synthesize_on_grid(
+        psd: &SpatialPsd,
+        band: (f64, f64),
+        period: f64,
+        rng: &mut Rng,
+    ) -> Track {
+        let dn = 1.0 / period;
+        let (lo, hi) = band;
+        let m_lo = (lo * period).round().max(1.0) as usize;
+        let m_hi = (hi * period).round().max(m_lo as f64) as usize;
+        let mut freq = Vec::with_capacity(m_hi - m_lo + 1);
+        let mut amp = Vec::with_capacity(m_hi - m_lo + 1);
+        for m in m_lo..=m_hi {
+            let n = m as f64 * dn;
+            let (a, b) = ((n - 0.5 * dn).max(lo), (n + 0.5 * dn).min(hi));
+            let phase = 2.0 * PI * rng.uniform();
+            if b > a {
+                freq.push(n);
+                amp.push(Complex64::from_polar(
+                    (2.0 * psd.integral(a, b)).sqrt(),
+                    phase,
+                ));
+            }
+        }
+        Track { freq, amp }
+    }
+}
 
-/// Marches several evaluations of tracks along x in steps dx: output j is track `src[j]` at
-/// x − `offsets[j]` (e.g. front left, front right, rear left at x − (a + b), rear right).
+impl SpatialPsd {
+    /// ∫_a^b G_d(n) dn (m²), in closed form.
+    pub fn integral(&self, a: f64, b: f64) -> f64 {
+        let w = self.waviness;
+        let k = self.gd0 * self.n0.powf(w);
+        if (w - 1.0).abs() < 1e-12 {
+            k * (b / a).ln()
+        } else {
+            k * (b.powf(1.0 - w) - a.powf(1.0 - w)) / (1.0 - w)
+        }
+    }
+}
+
+/// In-place inverse DFT (e^{+2πi jk/M}, unnormalized) of a power-of-two length, iterative
+/// radix-2 Cooley–Tukey; twiddles are computed directly (no recurrence) for accuracy.
+pub fn inverse_fft(data: &mut [Complex64]) {
+    let n = data.len();
+    if n < 2 {
+        return;
+    }
+    debug_assert!(n.is_power_of_two());
+    let bits = n.trailing_zeros();
+    for i in 0..n {
+        let j = i.reverse_bits() >> (usize::BITS - bits);
+        if j > i {
+            data.swap(i, j);
+        }
+    }
+    let twiddle: Vec<Complex64> = (0..n / 2)
+        .map(|k| Complex64::from_polar(1.0, 2.0 * PI * k as f64 / n as f64))
+        .collect();
+    let mut len = 2;
+    while len <= n {
+        let stride = n / len;
+        for start in (0..n).step_by(len) {
+            for k in 0..len / 2 {
+                let w = twiddle[k * stride];
+                let (a, b) = (data[start + k], data[start + k + len / 2] * w);
+                data[start + k] = a + b;
+                data[start + k + len / 2] = a - b;
+            }
+        }
+        len *= 2;
+    }
+}
+
+/// Two real outputs of grid tracks by one inverse FFT: `first` = track `ta` at
+/// x_j − `oa`, `second` = track `tb` at x_j − `ob`, x_j = j dx, j < M = `buf.len()`, with
+/// `period` = M dx. Exact at the samples (the offsets are phases), so a rear wheel's input is
+/// its front track delayed exactly. `buf` is scratch of a power-of-two length.
+#[allow(clippy::too_many_arguments)]
+pub fn sample_fft_pair(
+    ta: &Track,
+    oa: f64,
+    tb: &Track,
+    ob: f64,
+    period: f64,
+    buf: &mut [Complex64],
+    first: &mut [f64],
+    second: &mut [f64],
+) -> Result<()> {
+    let m = buf.len();
+    if !m.is_power_of_two() {
+        return Err(KdsError::invalid_input(
+            "FFT length",
+            format!("{m} is not a power of two"),
+        ));
+    }
+    buf.fill(Complex64::new(0.0, 0.0));
+    // z = Re Σ c e^{2πi k j/M}: put c/2 at k and conj(c)/2 at M − k (Hermitian, real result);
+    // the second signal rides on the imaginary part: buffer = U + iV.
+    for (track, offset, unit) in [
+        (ta, oa, Complex64::new(1.0, 0.0)),
+        (tb, ob, Complex64::new(0.0, 1.0)),
+    ] {
+        for (n, c) in track.freq.iter().zip(&track.amp) {
+            let k = (n * period).round() as usize;
+            if k == 0 || 2 * k >= m || ((k as f64) - n * period).abs() > 1e-6 {
+                return Err(KdsError::invalid_input(
+                    "road sampling",
+                    format!(
+                        "component {n} cycles/m is not on the grid of {m} samples over {period} m \
+                         (or is above its Nyquist frequency)"
+                    ),
+                ));
+            }
+            let shifted = c * Complex64::from_polar(1.0, -2.0 * PI * (n * offset).rem_euclid(1.0));
+            buf[k] += unit * shifted * 0.5;
+            buf[m - k] += unit * shifted.conj() * 0.5;
+        }
+    }
+    inverse_fft(buf);
+    for ((b, f), s) in buf.iter().zip(first.iter_mut()).zip(second.iter_mut()) {
+        *f = b.re;
+        *s = b.im;
+    }
+    Ok(())
+}
+
+/// The two grid tracks of one seed (left stream 0, right stream 1 or coherent with left).
+pub fn grid_tracks(
+    psd: &SpatialPsd,
+    band: (f64, f64),
+    period: f64,
+    seed: u64,
+    coherence: Option<&dyn Fn(f64) -> f64>,
+) -> [Track; 2] {
+    let left = Track::synthesize_on_grid(psd, band, period, &mut Rng::stream(seed, 0));
+    let mut rng_r = Rng::stream(seed, 1);
+    let right = match coherence {
+        None => Track::synthesize_on_grid(psd, band, period, &mut rng_r),
+        Some(g) => {
+            let gamma: Vec<f64> = left.freq.iter().map(|&n| g(n).clamp(0.0, 1.0)).collect();
+            Track::coherent_with(&left, &gamma, &mut rng_r)
+        }
+    };
+    [left, right]
+}
+
+/// Samples between two re-anchorings (direct evaluation), so rounding cannot accumulate.
+const REANCHOR: usize = 512;
+
+/// Marches several evaluations of tracks along x in steps dx: output j is track
+/// `tracks[j % tracks.len()]` at x − `offsets[j]` (e.g. with tracks [L, R] and offsets
+/// [0, 0, a+b, a+b]: front left, front right, rear left, rear right). Each output is exact at
+/// its own position: the offset is a phase, not a shift by whole samples.
+///
+/// Each cosine s_k = |c| cos(2π n x + φ) is advanced by the three-term recurrence
+/// s_{k+1} = 2 cos(2π n dx) s_k − s_{k−1}: two flops a component and sample instead of a
+/// cosine (or the six of a rotating phasor). Its rounding error grows like k ε / sin(2π n dx),
+/// under 1e-10 of the amplitude for the band's lowest frequency between re-anchorings.
 /// Allocation-free per sample.
 pub struct Sampler<'a> {
     tracks: &'a [Track],
@@ -266,48 +424,38 @@ pub struct Sampler<'a> {
     x0: f64,
     dx: f64,
     k: usize,
-    /// Per output j, the current phasors c e^{j2πn(x − offset_j)} (re, im split for SIMD).
-    re: Vec<Vec<f64>>,
-    im: Vec<Vec<f64>>,
-    /// Per track, the rotation e^{j 2π n dx}.
-    rot_re: Vec<Vec<f64>>,
-    rot_im: Vec<Vec<f64>>,
+    /// Per output, the current and previous values of every cosine.
+    cur: Vec<Vec<f64>>,
+    prev: Vec<Vec<f64>>,
+    /// Per track, 2 cos(2π n dx).
+    two_cos: Vec<Vec<f64>>,
     src: Vec<usize>,
 }
 
 impl<'a> Sampler<'a> {
-    /// Outputs: for each `offsets[j]` the track `tracks[j % tracks.len()]`; so with two tracks
-    /// [L, R] and offsets [0, 0, wb, wb] the outputs are [L(x), R(x), L(x−wb), R(x−wb)].
     pub fn new(tracks: &'a [Track], offsets: &[f64], x0: f64, dx: f64) -> Self {
-        let src: Vec<usize> = (0..offsets.len()).map(|j| j % tracks.len()).collect();
-        let (rot_re, rot_im) = tracks
+        let src: Vec<usize> = (0..offsets.len())
+            .map(|j| j % tracks.len().max(1))
+            .collect();
+        let two_cos = tracks
             .iter()
             .map(|t| {
                 t.freq
                     .iter()
-                    .map(|n| {
-                        let (s, c) = (2.0 * PI * n * dx).sin_cos();
-                        (c, s)
-                    })
-                    .unzip()
+                    .map(|n| 2.0 * (2.0 * PI * n * dx).cos())
+                    .collect()
             })
-            .unzip();
+            .collect();
+        let zeros = |t: usize| vec![0.0; tracks[t].freq.len()];
         let mut s = Sampler {
             tracks,
             offsets: offsets.to_vec(),
             x0,
             dx,
             k: 0,
-            re: src
-                .iter()
-                .map(|&t| vec![0.0; tracks[t].freq.len()])
-                .collect(),
-            im: src
-                .iter()
-                .map(|&t| vec![0.0; tracks[t].freq.len()])
-                .collect(),
-            rot_re,
-            rot_im,
+            cur: src.iter().map(|&t| zeros(t)).collect(),
+            prev: src.iter().map(|&t| zeros(t)).collect(),
+            two_cos,
             src,
         };
         s.anchor();
@@ -320,11 +468,12 @@ impl<'a> Sampler<'a> {
             let track = &self.tracks[t];
             let xj = x - self.offsets[j];
             for (i, (n, c)) in track.freq.iter().zip(&track.amp).enumerate() {
-                // The phase modulo one cycle first, so large x loses no precision.
-                let cycles = (n * xj).rem_euclid(1.0);
-                let p = c * Complex64::from_polar(1.0, 2.0 * PI * cycles);
-                self.re[j][i] = p.re;
-                self.im[j][i] = p.im;
+                // Phase modulo one cycle first, so a large x loses no precision.
+                let at = |x: f64| {
+                    (c * Complex64::from_polar(1.0, 2.0 * PI * (n * x).rem_euclid(1.0))).re
+                };
+                self.cur[j][i] = at(xj);
+                self.prev[j][i] = at(xj - self.dx);
             }
         }
     }
@@ -335,24 +484,38 @@ impl<'a> Sampler<'a> {
             self.anchor();
         }
         for (j, o) in out.iter_mut().enumerate().take(self.src.len()) {
-            let t = self.src[j];
-            let (cr, ci) = (&self.rot_re[t], &self.rot_im[t]);
-            let (re, im) = (&mut self.re[j], &mut self.im[j]);
-            let mut acc = 0.0;
-            for i in 0..re.len() {
-                let (a, b) = (re[i], im[i]);
-                acc += a;
-                re[i] = a * cr[i] - b * ci[i];
-                im[i] = a * ci[i] + b * cr[i];
+            let tc = &self.two_cos[self.src[j]];
+            let (cur, prev) = (&mut self.cur[j], &mut self.prev[j]);
+            // Four lanes: a strict left-to-right sum would not vectorize.
+            let mut lanes = [0.0; 4];
+            let mut rest = 0.0;
+            let n4 = cur.len() / 4 * 4;
+            for ((c, p), t) in cur[..n4]
+                .chunks_exact_mut(4)
+                .zip(prev[..n4].chunks_exact_mut(4))
+                .zip(tc[..n4].chunks_exact(4))
+            {
+                for l in 0..4 {
+                    lanes[l] += c[l];
+                    let next = t[l] * c[l] - p[l];
+                    p[l] = c[l];
+                    c[l] = next;
+                }
             }
-            *o = acc;
+            for i in n4..cur.len() {
+                rest += cur[i];
+                let next = tc[i] * cur[i] - prev[i];
+                prev[i] = cur[i];
+                cur[i] = next;
+            }
+            *o = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest;
         }
         self.k += 1;
     }
 }
 
 /// The two tracks of one seed: left on stream 0, right on stream 1 (independent), or right
-/// coherent with left through `gamma` (γ at each of left's frequencies; see `coherence_at`).
+/// coherent with left through γ(n) (then on the left's frequencies).
 pub fn tracks(
     psd: &SpatialPsd,
     syn: &Synthesis,
@@ -473,9 +636,30 @@ mod tests {
             let x = x0 + k as f64 * dx;
             for j in 0..4 {
                 let direct = tr[j % 2].eval(x - [0.0, 0.0, wb, wb][j]);
-                assert!((z[j] - direct).abs() < 1e-12, "k={k} j={j}");
+                assert!((z[j] - direct).abs() < 1e-10, "k={k} j={j}");
             }
         }
+    }
+
+    #[test]
+    fn fft_sampling_equals_direct_evaluation() {
+        let psd = SpatialPsd::iso('C').unwrap();
+        let (m, dx, wb) = (4096usize, 0.05, 2.78);
+        let period = m as f64 * dx;
+        let [l, r] = grid_tracks(&psd, BAND, period, 5, None);
+        let mut buf = vec![Complex64::new(0.0, 0.0); m];
+        let (mut a, mut b) = (vec![0.0; m], vec![0.0; m]);
+        sample_fft_pair(&l, 0.0, &r, wb, period, &mut buf, &mut a, &mut b).unwrap();
+        let scale = l.amp.iter().map(|c| c.norm()).sum::<f64>();
+        for j in [0, 1, 77, 2048, 4095] {
+            let x = j as f64 * dx;
+            assert!((a[j] - l.eval(x)).abs() < 1e-12 * scale, "{j}");
+            assert!((b[j] - r.eval(x - wb)).abs() < 1e-12 * scale, "{j}");
+        }
+        // Bin integrals: the displacement variance is the band integral exactly.
+        let var: f64 = l.amp.iter().map(|c| c.norm_sqr() / 2.0).sum();
+        let exact = psd.integral(BAND.0, BAND.1);
+        assert!((var / exact - 1.0).abs() < 1e-12);
     }
 
     #[test]

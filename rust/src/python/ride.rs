@@ -7,7 +7,7 @@ use crate::ride::{
     monte_carlo_rms, output_psd, slowest_decay_time, spectral_rms, MonteCarlo, RideSystem,
     RoadInput, Weighting,
 };
-use crate::road::{tracks, CoherenceTable, Sampler, SpatialPsd, Synthesis, Track};
+use crate::road::{grid_tracks, tracks, CoherenceTable, Sampler, SpatialPsd, Synthesis, Track};
 use num_complex::Complex64;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -44,7 +44,7 @@ fn finite(name: &str, v: f64, unit: &str) -> PyResult<f64> {
 /// Sum-of-cosines tracks of one seed: (freq (cycles/m), amplitudes (m, complex) of the left and
 /// right tracks) — the right track shares the left's frequencies only with a coherence.
 #[pyfunction]
-#[pyo3(signature = (gd0, n0, waviness, band_lo, band_hi, components, seed, coherence=None))]
+#[pyo3(signature = (gd0, n0, waviness, band_lo, band_hi, components, seed, coherence=None, period=None))]
 #[allow(clippy::too_many_arguments, clippy::type_complexity)]
 fn road_tracks<'py>(
     py: Python<'py>,
@@ -56,6 +56,7 @@ fn road_tracks<'py>(
     components: usize,
     seed: u64,
     coherence: Option<(PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>)>,
+    period: Option<f64>,
 ) -> PyResult<(
     Bound<'py, PyArray1<f64>>,
     Bound<'py, PyArray1<Complex64>>,
@@ -65,10 +66,21 @@ fn road_tracks<'py>(
     let psd = psd_of(gd0, n0, waviness)?;
     let syn = Synthesis::new((band_lo, band_hi), components).map_err(to_pyerr)?;
     let coh = coherence_of(coherence)?;
+    if let Some(p) = period {
+        if !(p.is_finite() && p > 0.0 && p * band_hi < 1e8) {
+            return Err(to_pyerr(KdsError::invalid_input(
+                "period",
+                format!("must be finite, > 0 m and below 1e8 / n_hi, got {p}"),
+            )));
+        }
+    }
     let [l, r] = py.detach(|| {
         let f = coh.as_ref().map(|t| move |n: f64| t.at(n));
         let g = f.as_ref().map(|g| g as &dyn Fn(f64) -> f64);
-        tracks(&psd, &syn, seed, g)
+        match period {
+            Some(p) => grid_tracks(&psd, syn.band, p, seed, g),
+            None => tracks(&psd, &syn, seed, g),
+        }
     });
     Ok((
         PyArray1::from_vec(py, l.freq),
@@ -255,7 +267,7 @@ fn ride_output_psd<'py>(
 
 /// Per-seed RMS (m/s²) by Monte Carlo: exact FOH discretization at dt, seeds in parallel.
 #[pyfunction]
-#[pyo3(signature = (model, gd0, n0, waviness, band, speed, seeds, dt, duration, warmup, components, weighting=None, point=None, coherence=None))]
+#[pyo3(signature = (model, gd0, n0, waviness, band, speed, seeds, dt, duration, warmup, weighting=None, point=None, coherence=None))]
 #[allow(clippy::too_many_arguments)]
 fn ride_monte_carlo<'py>(
     py: Python<'py>,
@@ -269,7 +281,6 @@ fn ride_monte_carlo<'py>(
     dt: f64,
     duration: f64,
     warmup: f64,
-    components: usize,
     weighting: Option<&str>,
     point: Option<(f64, f64)>,
     coherence: Option<(PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>)>,
@@ -281,7 +292,6 @@ fn ride_monte_carlo<'py>(
         dt,
         duration,
         warmup,
-        components,
     };
     let rms = py
         .detach(|| args.with(|road| monte_carlo_rms(&sys, road, w, &opts, &seeds)))

@@ -1,0 +1,391 @@
+"""Ride comfort on random roads: RMS (weighted) vertical acceleration of the body.
+
+Two methods, the same answer for the linear model:
+
+``"spectral"`` (exact)
+    ``S_y(f) = |W(f)|² G_t(f) (|h_L|² + |h_R|² + 2 γ Re(h_L h_R*))`` with
+    ``h_L = H_A + H_C e^{−jωτ}``, ``h_R = H_B + H_D e^{−jωτ}`` (H_i the acceleration response to
+    wheel i, τ = (a + b)/v the rear delay), ``G_t(f) = G_d(f / v) / v`` the temporal PSD of each
+    track and γ the left/right coherence; integrated over the band [v n_lo, v n_hi] by
+    Gauss–Legendre on log-spaced panels (converged to < 1e-9).
+``"time"`` (Monte Carlo)
+    Per seed, a road on the FFT grid of the run (``kds.road.Tracks.synthesize(...,
+    period_m=M v dt)``, M the power of two ≥ the samples, so nothing repeats within a run) is
+    sampled by inverse FFT, the rear wheels exactly delayed, and drives the linear model discretized exactly
+    with a first-order hold, the weighting filter's states appended (so the filter is exact
+    too); seeds run in parallel in Rust with the GIL released. Each seed starts at equilibrium
+    and a warm-up (default 2 s, > 4.5 times the slowest body/wheel decay time, 0.43 s) is
+    discarded. The default step, 2 ms, samples the band's top (2.83 cycles/m = 70 Hz at
+    90 km/h) 7 times a period; the linear interpolation then loses < 6 % of amplitude at 70 Hz,
+    where the body acceleration is already small (the test compares with the spectral value).
+
+Weightings follow ISO 2631-1 in the ISO 8041 analog form (:func:`weighting`).
+
+>>> import kds, kds.ride
+>>> r = kds.ride.rms_acceleration(kds.Vehicle.paper(), "C", 90.0, weighting="Wk")
+>>> round(r.value, 2) > 0
+True
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from kds import _core
+from kds.road import RoadSpectrum, _band, _bad, _coherence_table, _speed, spectrum
+
+__all__ = [
+    "COMFORT_BANDS",
+    "RideResult",
+    "weighting",
+    "weighting_sos",
+    "comfort_level",
+    "rms_acceleration",
+    "acceleration_psd",
+    "rms_vs_speed",
+    "DEFAULT_DT",
+    "DEFAULT_WARMUP",
+]
+
+#: Default Monte-Carlo time step (s), see the module docstring.
+DEFAULT_DT = 0.002
+#: Default discarded warm-up (s).
+DEFAULT_WARMUP = 2.0
+
+#: ISO 2631-1 (Annex C) comfort reactions to the weighted RMS acceleration (m/s²): the bands
+#: overlap in the standard.
+COMFORT_BANDS: tuple[tuple[float, float, str], ...] = (
+    (0.0, 0.315, "not uncomfortable"),
+    (0.315, 0.63, "a little uncomfortable"),
+    (0.5, 1.0, "fairly uncomfortable"),
+    (0.8, 1.6, "uncomfortable"),
+    (1.25, 2.5, "very uncomfortable"),
+    (2.0, math.inf, "extremely uncomfortable"),
+)
+
+def _weighting_name(w: Any) -> str | None:
+    if w is None or (isinstance(w, str) and w.lower() == "none"):
+        return None
+    if isinstance(w, str) and w.capitalize() in ("Wk", "Wd"):
+        return w.capitalize()
+    raise _bad("weighting", f"unknown weighting {w!r}; use None, 'Wk' or 'Wd'")
+
+
+def weighting(name: str, f: Any) -> np.ndarray:
+    """ISO 2631-1 frequency weighting W(j 2π f), complex, ISO 8041 analog form.
+
+    Band limits: 2nd-order Butterworth high-pass at 0.4 Hz and low-pass at 100 Hz;
+    acceleration–velocity transition ``(1 + s/ω3)/(1 + s/(ω4 Q4) + s²/ω4²)``; for Wk the upward
+    step ``(1 + s/(ω5 Q5) + s²/ω5²)/(1 + s/(ω6 Q6) + s²/ω6²) (f5/f6)²``.
+    Wk: f3 = f4 = 12.5 Hz, Q4 = 0.63, f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91.
+    Wd: f3 = f4 = 2.0 Hz, Q4 = 0.63, no step.
+
+    Parameters
+    ----------
+    name : {"Wk", "Wd"}
+    f : array_like
+        Frequencies, Hz (> 0).
+
+    Returns
+    -------
+    ndarray of complex
+        |Wk| at 10^0.8 = 6.3096 Hz is 1.05436 (ISO 2631-1 Table 3: 1.054).
+    """
+    w = _weighting_name(name)
+    if w is None:
+        raise _bad("weighting", "name must be 'Wk' or 'Wd'")
+    f = np.asarray(f, dtype=float)
+    if not np.all(np.isfinite(f)):
+        raise _bad("f", "must be finite (Hz)")
+    return _core.weighting_response(w, np.ascontiguousarray(f.ravel())).reshape(f.shape)
+
+
+def weighting_sos(name: str, fs: float) -> np.ndarray:
+    """The weighting as a digital filter at sampling rate ``fs`` (Hz): second-order sections
+    for ``scipy.signal.sosfilt``, by the plain bilinear transform (no pre-warping) of the same
+    analog sections; accurate well below fs/2. The Monte-Carlo method does not use it: there
+    the filter's states join the vehicle's and are discretized exactly."""
+    from scipy.signal import bilinear
+
+    w = _weighting_name(name)
+    if w is None:
+        raise _bad("weighting", "name must be 'Wk' or 'Wd'")
+    fs = float(fs)
+    if not (math.isfinite(fs) and fs > 0):
+        raise _bad("fs", f"must be finite and > 0 Hz, got {fs}")
+    rows = []
+    for num, den in _core.weighting_sections(w):
+        b, a = bilinear(num, den, fs)
+        rows.append(np.concatenate([b / a[0], a / a[0]]))
+    return np.array(rows)
+
+
+def comfort_level(rms: float) -> str:
+    """ISO 2631-1 reaction for a weighted RMS acceleration (m/s²); where bands overlap, the
+    milder and the harsher are joined ("fairly uncomfortable / uncomfortable")."""
+    labels = [name for lo, hi, name in COMFORT_BANDS if lo <= rms < hi]
+    return " / ".join(labels) if labels else "extremely uncomfortable"
+
+
+@dataclass(frozen=True)
+class RideResult:
+    """An RMS acceleration (m/s²) and its uncertainty.
+
+    Attributes
+    ----------
+    value : float
+        The spectral value, or the Monte-Carlo mean of the per-seed RMS.
+    ci_low, ci_high : float
+        Confidence interval of the mean (Student t, ``confidence``); equal to ``value`` for
+        the spectral method.
+    per_seed : ndarray
+        Per-seed RMS (Monte Carlo), empty for the spectral method.
+    n_seeds : int
+    method : str
+    weighting : str or None
+    speed_kmh : float
+    confidence : float
+    """
+
+    value: float
+    ci_low: float
+    ci_high: float
+    per_seed: np.ndarray = field(repr=False)
+    n_seeds: int
+    method: str
+    weighting: str | None
+    speed_kmh: float
+    confidence: float = 0.95
+
+    def __float__(self) -> float:
+        return self.value
+
+    @property
+    def standard_error(self) -> float:
+        """Standard error of the Monte-Carlo mean (0 for the spectral method)."""
+        if self.n_seeds < 2:
+            return 0.0
+        return float(np.std(self.per_seed, ddof=1) / math.sqrt(self.n_seeds))
+
+    @property
+    def comfort(self) -> str:
+        """ISO 2631-1 reaction (meaningful for a Wk-weighted value)."""
+        return comfort_level(self.value)
+
+
+def _point(point: Any) -> tuple[float, float] | None:
+    if point is None:
+        return None
+    try:
+        x, y = (float(v) for v in point)
+    except (TypeError, ValueError):
+        raise _bad("point", f"must be (x, y) in m from the CG, got {point!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise _bad("point", f"must be finite, got ({x}, {y})")
+    return x, y
+
+
+def _seeds(seeds: Any) -> list[int]:
+    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
+        if seeds < 2:
+            raise _bad("seeds", f"need at least 2 seeds for a confidence interval, got {seeds}")
+        return list(range(int(seeds)))
+    try:
+        out = [int(s) for s in seeds]
+    except (TypeError, ValueError):
+        raise _bad("seeds", f"must be a count or a sequence of integers, got {seeds!r}") from None
+    if len(out) < 2 or any(s < 0 or s >= 2**64 for s in out):
+        raise _bad("seeds", "need at least 2 seeds, each in [0, 2**64)")
+    return out
+
+
+def _road_args(road_class: Any, band: Any) -> tuple[RoadSpectrum, tuple[float, float]]:
+    return spectrum(road_class), _band(band)
+
+
+def rms_acceleration(
+    vehicle: Any,
+    road_class: str | RoadSpectrum,
+    speed_kmh: float,
+    weighting: str | None = None,
+    method: str = "spectral",
+    seeds: int | Sequence[int] = 32,
+    duration: float = 10.0,
+    point: tuple[float, float] | None = None,
+    *,
+    dt: float = DEFAULT_DT,
+    warmup: float = DEFAULT_WARMUP,
+    band: tuple[float, float] | None = None,
+    coherence: Callable[[np.ndarray], Any] | str | None = None,
+    confidence: float = 0.95,
+) -> RideResult:
+    """RMS vertical acceleration (m/s²) of the body on an ISO 8608 road at constant speed.
+
+    Parameters
+    ----------
+    vehicle : kds.Vehicle
+        VKDS or VCS (its linear model is used).
+    road_class : str or RoadSpectrum
+        "A".."H" or "smooth", "medium-smooth", "medium-rough", "rough" (= A..D).
+    speed_kmh : float
+        Speed, km/h (> 0).
+    weighting : None, "Wk" or "Wd"
+        ISO 2631-1 weighting of the acceleration (None: unweighted, as the paper).
+    method : {"spectral", "time"}
+        Exact frequency-domain integral, or Monte Carlo over ``seeds``.
+    seeds : int or sequence of int
+        Monte Carlo: a count (seeds 0..n−1) or the seeds themselves.
+    duration : float
+        Monte Carlo: recorded time per seed, s (after ``warmup``).
+    point : (float, float), optional
+        Body point (x forward, y left, m from the CG); default the CG. Pitch and roll add
+        ``x θ̈ + y φ̈``.
+    dt : float
+        Monte Carlo time step, s (default 2 ms).
+    warmup : float
+        Monte Carlo discarded start, s (default 2 s).
+    band : (float, float), optional
+        Spatial band, cycles/m (default 0.011–2.83).
+    coherence : None, "default" or callable
+        Left/right coherence γ(n) (see :func:`kds.road.wheel_inputs`).
+    confidence : float
+        Level of the Monte-Carlo interval (Student t on the per-seed RMS).
+
+    Returns
+    -------
+    RideResult
+
+    Raises
+    ------
+    InvalidInputError
+        Unknown class, method or weighting; a non-positive or non-finite speed, duration,
+        dt; fewer than 2 seeds.
+    """
+    spec, band = _road_args(road_class, band)
+    v = _speed(speed_kmh)
+    w = _weighting_name(weighting)
+    p = _point(point)
+    coh = _coherence_table(coherence, band)
+    model = vehicle.core
+    if method == "spectral":
+        value = _core.ride_spectral_rms(model, spec.gd0, spec.n0, spec.waviness, band, v, w, p, coh)
+        return RideResult(value, value, value, np.empty(0), 0, "spectral", w, float(speed_kmh), confidence)
+    if method != "time":
+        raise _bad("method", f"unknown method {method!r}; use 'spectral' or 'time'")
+    seed_list = _seeds(seeds)
+    for name, val in (("duration", duration), ("dt", dt)):
+        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
+            raise _bad(name, f"must be finite and > 0 s, got {val!r}")
+    if not (isinstance(warmup, (int, float)) and math.isfinite(warmup) and warmup >= 0):
+        raise _bad("warmup", f"must be finite and >= 0 s, got {warmup!r}")
+    if not 0 < confidence < 1:
+        raise _bad("confidence", f"must be in (0, 1), got {confidence}")
+    per_seed = _core.ride_monte_carlo(
+        model, spec.gd0, spec.n0, spec.waviness, band, v, seed_list,
+        float(dt), float(duration), float(warmup), w, p, coh,
+    )
+    from scipy.stats import t as student
+
+    n = len(per_seed)
+    mean = float(np.mean(per_seed))
+    half = float(student.ppf(0.5 + confidence / 2, n - 1) * np.std(per_seed, ddof=1) / math.sqrt(n))
+    return RideResult(mean, mean - half, mean + half, per_seed, n, "time", w, float(speed_kmh), confidence)
+
+
+def acceleration_psd(
+    vehicle: Any,
+    road_class: str | RoadSpectrum,
+    speed_kmh: float,
+    f: Any,
+    weighting: str | None = None,
+    point: tuple[float, float] | None = None,
+    *,
+    band: tuple[float, float] | None = None,
+    coherence: Callable[[np.ndarray], Any] | str | None = None,
+) -> np.ndarray:
+    """Exact one-sided PSD (m²/s⁴/Hz) of the (weighted) body acceleration at f (Hz), the
+    integrand of the spectral method (zero outside the band is not applied: evaluate within)."""
+    spec, band = _road_args(road_class, band)
+    v = _speed(speed_kmh)
+    f = np.ascontiguousarray(np.asarray(f, dtype=float).ravel())
+    return _core.ride_output_psd(
+        vehicle.core, spec.gd0, spec.n0, spec.waviness, band, v, f,
+        _weighting_name(weighting), _point(point), _coherence_table(coherence, band),
+    )
+
+
+def rms_vs_speed(
+    vehicles: Iterable[Any] | None = None,
+    road_classes: Iterable[str] = ("A", "B", "C", "D"),
+    speeds_kmh: Iterable[float] = (50, 60, 70, 80, 90),
+    weighting: str | None = None,
+    *,
+    monte_carlo: bool = True,
+    seeds: int | Sequence[int] = 32,
+    duration: float = 10.0,
+    point: tuple[float, float] | None = None,
+    progress: bool = False,
+    **options: Any,
+) -> Any:
+    """RMS acceleration against speed for vehicles and road classes (the paper's Fig. 16).
+
+    Parameters
+    ----------
+    vehicles : iterable of Vehicle, optional
+        Default: the paper's VCS and VKDS.
+    road_classes : iterable of str
+    speeds_kmh : iterable of float
+    weighting : None, "Wk" or "Wd"
+    monte_carlo : bool
+        Also run the time method (columns mc, ci_low, ci_high); else those are NaN.
+    seeds, duration, point, **options
+        As :func:`rms_acceleration`.
+    progress : bool
+        Show a tqdm bar.
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per (suspension, road_class, speed_kmh): spectral, mc, ci_low, ci_high,
+        n_seeds (m/s²), and comfort (ISO 2631-1 reaction to the spectral value).
+    """
+    import pandas as pd
+
+    from kds.vehicle import Vehicle
+
+    vehicles = [Vehicle.paper("conventional"), Vehicle.paper("kds")] if vehicles is None else list(vehicles)
+    classes, speeds = list(road_classes), [float(s) for s in speeds_kmh]
+    for c in classes:
+        spectrum(c)
+    jobs = [(veh, c, s) for veh in vehicles for c in classes for s in speeds]
+    if progress:
+        from tqdm import tqdm
+
+        jobs = tqdm(jobs, desc="ride RMS")
+    rows = []
+    for veh, c, s in jobs:
+        exact = rms_acceleration(veh, c, s, weighting, "spectral", point=point, **{
+            k: v for k, v in options.items() if k in ("band", "coherence")
+        })
+        row = {
+            "suspension": veh.suspension,
+            "road_class": c,
+            "speed_kmh": s,
+            "spectral": exact.value,
+            "mc": np.nan,
+            "ci_low": np.nan,
+            "ci_high": np.nan,
+            "n_seeds": 0,
+        }
+        if monte_carlo:
+            mc = rms_acceleration(veh, c, s, weighting, "time", seeds, duration, point, **options)
+            row.update(mc=mc.value, ci_low=mc.ci_low, ci_high=mc.ci_high, n_seeds=mc.n_seeds)
+        row["comfort"] = comfort_level(exact.value)
+        rows.append(row)
+    return pd.DataFrame(rows)
+
