@@ -54,7 +54,7 @@ def test_synthesized_psd_matches_iso_8608_across_the_band(road_class):
 
 
 def test_variance_is_the_band_integral():
-    z = np.concatenate([road.iso8608("D", 5000.0, 0.1, s) for s in range(4)])
+    z = np.concatenate([road.iso8608("D", 5000.0, 0.1, s, n_components=2048) for s in range(4)])
     exact = 1024e-6 * 0.01 * (1 / 0.011 - 1 / 2.83)
     assert np.var(z) == pytest.approx(exact, rel=0.15)
 
@@ -65,8 +65,8 @@ def test_welch_of_the_four_wheel_inputs_follows_the_class_line():
     spec = road.spectrum("B")
     total = 0
     for seed in range(4):
-        inputs = road.wheel_inputs(veh, "B", 72.0, 100.0, 0.002, seed)
-        n, p = road.welch_psd(inputs, nperseg=8192, spatial=True)
+        inputs = road.wheel_inputs(veh, "B", 72.0, 100.0, 0.005, seed, n_components=2048)
+        n, p = road.welch_psd(inputs, nperseg=4096, spatial=True)
         total = total + p / 4
     edges = np.array([0.05, 0.1, 0.2, 0.4, 0.8, 1.6])
     for col in range(4):
@@ -135,7 +135,9 @@ def test_default_coherence_gives_coherent_long_waves():
 
     num = 0
     for seed in range(4):
-        inputs = road.wheel_inputs(WHEELBASE, "C", 36.0, 400.0, 0.01, seed=seed, coherence="default")
+        inputs = road.wheel_inputs(
+            WHEELBASE, "C", 36.0, 400.0, 0.01, seed=seed, coherence="default", n_components=2048
+        )
         n, c = coherence(inputs.z[:, 0], inputs.z[:, 1], fs=1 / (10 * 0.01), nperseg=1024)
         num = num + c / 4
     gamma2 = road.default_coherence(n) ** 2

@@ -1,0 +1,164 @@
+"""Ride comfort: ISO 2631-1 weightings, the exact spectral RMS against an independent NumPy
+computation and against Monte Carlo, body points, invariants, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import kds
+import kds.ride as ride
+import kds.road as road
+from kds.errors import InvalidInputError
+
+VKDS = kds.Vehicle.paper("kds")
+VCS = kds.Vehicle.paper("conventional")
+
+
+def test_wk_at_6_3_hz_is_the_iso_value():
+    # ISO 2631-1 Table 3: Wk = 1.054 at the nominal 6.3 Hz band (exactly 10^0.8 Hz).
+    g = abs(ride.weighting("Wk", 10**0.8))
+    assert g == pytest.approx(1.054, rel=0.005)
+    assert g == pytest.approx(1.05436, abs=5e-5)  # the value this implementation gives
+
+
+def test_wk_is_about_half_between_half_and_two_hz_and_the_table_values():
+    f = np.array([0.5, 1.0, 2.0])
+    g = np.abs(ride.weighting("Wk", f))
+    # ISO 2631-1 Table 3 (× 1000): 418, 482, 531.
+    np.testing.assert_allclose(g, [0.418, 0.482, 0.531], rtol=0.01)
+    assert np.all(np.abs(np.abs(ride.weighting("Wk", np.linspace(0.6, 2.0, 15))) - 0.5) < 0.06)
+
+
+def test_wd_is_flat_below_two_hz_and_falls_above():
+    g = np.abs(ride.weighting("Wd", np.array([0.8, 1.0, 1.6, 8.0, 16.0])))
+    # ISO 2631-1 Table 3, Wd (× 1000): 1.0 Hz 1011, 8 Hz 253, 16 Hz 125 (approximately).
+    assert g[1] == pytest.approx(1.011, rel=0.01)
+    assert g[3] == pytest.approx(0.253, rel=0.02)
+    assert g[4] == pytest.approx(0.125, rel=0.02)
+
+
+def test_digital_weighting_matches_the_analog_one_well_below_nyquist():
+    from scipy.signal import sosfreqz
+
+    fs = 2000.0
+    f = np.array([0.5, 2.0, 6.3, 20.0])
+    _, h = sosfreqz(ride.weighting_sos("Wk", fs), worN=f, fs=fs)
+    np.testing.assert_allclose(np.abs(h), np.abs(ride.weighting("Wk", f)), rtol=0.01)
+
+
+def numpy_psd(vehicle, spec, v, f, point=(0.0, 0.0), weighting=None, gamma=0.0):
+    """Independent output PSD: dense complex solves of (jωI − A) X = B in NumPy."""
+    lin = vehicle.linearize()
+    nq = lin.n_states // 2 if vehicle.suspension == "conventional" else 11
+    c = lin.A[nq] + point[0] * lin.A[nq + 1] + point[1] * lin.A[nq + 2]
+    d = lin.B[nq, :4] + point[0] * lin.B[nq + 1, :4] + point[1] * lin.B[nq + 2, :4]
+    out = []
+    for fi in f:
+        s = 2j * np.pi * fi
+        h = c @ np.linalg.solve(s * np.eye(lin.n_states) - lin.A, lin.B[:, :4]) + d
+        delay = np.exp(-s * (vehicle.a + vehicle.b) / v)
+        hl, hr = h[0] + h[2] * delay, h[1] + h[3] * delay
+        w2 = 1.0 if weighting is None else abs(ride.weighting(weighting, fi)) ** 2
+        gt = spec(fi / v) / v
+        out.append(w2 * gt * (abs(hl) ** 2 + abs(hr) ** 2 + 2 * gamma * (hl * np.conj(hr)).real))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("vehicle", [VKDS, VCS], ids=["VKDS", "VCS"])
+def test_spectral_integrand_equals_an_independent_numpy_computation(vehicle):
+    f = np.array([0.3, 1.4, 5.0, 11.0, 40.0])
+    spec = road.spectrum("C")
+    ours = ride.acceleration_psd(vehicle, "C", 72.0, f, "Wk", point=(-1.0, 0.5))
+    ref = numpy_psd(vehicle, spec, 20.0, f, point=(-1.0, 0.5), weighting="Wk")
+    np.testing.assert_allclose(ours, ref, rtol=1e-7)
+
+
+def test_spectral_rms_equals_a_dense_trapezoid_integral():
+    spec = road.spectrum("B")
+    v = 80 / 3.6
+    f = np.geomspace(0.011 * v, 2.83 * v, 6000)
+    ref = np.sqrt(np.trapezoid(numpy_psd(VCS, spec, v, f), f))
+    assert ride.rms_acceleration(VCS, "B", 80.0).value == pytest.approx(ref, rel=2e-4)
+
+
+def test_rms_scales_with_the_square_root_of_the_road_class():
+    # G_d(n_0) grows 4× per class, so the RMS of a linear model doubles.
+    a = ride.rms_acceleration(VKDS, "A", 60.0, "Wk").value
+    d = ride.rms_acceleration(VKDS, "D", 60.0, "Wk").value
+    assert d / a == pytest.approx(8.0, rel=1e-12)
+
+
+def test_identical_tracks_give_no_roll_on_the_symmetric_vehicle():
+    # γ = 1: both tracks identical, so a left/right-symmetric car neither rolls nor has any
+    # lateral variation of its vertical acceleration.
+    one = lambda n: np.ones_like(n)  # noqa: E731
+    centre = ride.rms_acceleration(VKDS, "C", 70.0, coherence=one).value
+    side = ride.rms_acceleration(VKDS, "C", 70.0, coherence=one, point=(0.0, 0.7)).value
+    assert side == pytest.approx(centre, rel=1e-9)
+    independent = ride.rms_acceleration(VKDS, "C", 70.0, point=(0.0, 0.7)).value
+    assert independent > ride.rms_acceleration(VKDS, "C", 70.0).value  # roll adds
+
+
+@pytest.mark.parametrize(
+    "vehicle, weighting, point",
+    [(VKDS, "Wk", None), (VCS, None, (1.0, 0.5))],
+    ids=["VKDS-Wk-CG", "VCS-unweighted-point"],
+)
+def test_monte_carlo_mean_is_within_three_standard_errors_of_the_spectral_value(vehicle, weighting, point):
+    exact = ride.rms_acceleration(vehicle, "C", 90.0, weighting, point=point).value
+    mc = ride.rms_acceleration(vehicle, "C", 90.0, weighting, "time", seeds=range(100, 124), duration=8.0, point=point)
+    assert mc.n_seeds == 24 and len(mc.per_seed) == 24
+    assert mc.ci_low < mc.value < mc.ci_high
+    assert abs(mc.value - exact) < 3 * mc.standard_error, (mc.value, mc.standard_error, exact)
+    # The spread is real: seeds differ.
+    assert np.std(mc.per_seed) > 0
+
+
+def test_monte_carlo_is_reproducible():
+    a = ride.rms_acceleration(VCS, "B", 50.0, "Wk", "time", seeds=[3, 4], duration=2.0)
+    b = ride.rms_acceleration(VCS, "B", 50.0, "Wk", "time", seeds=[3, 4], duration=2.0)
+    np.testing.assert_array_equal(a.per_seed, b.per_seed)
+    assert a.per_seed[0] != a.per_seed[1]
+
+
+def test_comfort_levels():
+    assert ride.comfort_level(0.2) == "not uncomfortable"
+    assert ride.comfort_level(0.55) == "a little uncomfortable / fairly uncomfortable"
+    assert ride.comfort_level(3.0) == "extremely uncomfortable"
+
+
+def test_rms_vs_speed_table():
+    df = ride.rms_vs_speed(road_classes=["A", "D"], speeds_kmh=[50, 90], weighting="Wk", monte_carlo=False)
+    assert len(df) == 2 * 2 * 2
+    assert set(df.columns) >= {"suspension", "road_class", "speed_kmh", "spectral", "mc", "ci_low", "ci_high"}
+    assert np.all(df["spectral"] > 0) and df["mc"].isna().all()
+    one = ride.rms_vs_speed([VCS], ["C"], [60], seeds=4, duration=2.0)
+    assert one["ci_low"].iloc[0] < one["mc"].iloc[0] < one["ci_high"].iloc[0]
+
+
+@pytest.mark.parametrize(
+    "kwargs, what",
+    [
+        (dict(road_class="X"), "road_class"),
+        (dict(speed_kmh=-30.0), "speed_kmh"),
+        (dict(speed_kmh=float("nan")), "speed_kmh"),
+        (dict(speed_kmh=0.0), "speed_kmh"),
+        (dict(weighting="Wz"), "weighting"),
+        (dict(method="fem"), "method"),
+        (dict(method="time", seeds=1), "seeds"),
+        (dict(method="time", duration=float("nan")), "duration"),
+        (dict(method="time", dt=-0.001), "dt"),
+        (dict(point=(float("nan"), 0.0)), "point"),
+    ],
+)
+def test_bad_input_is_refused_by_name(kwargs, what):
+    args = dict(road_class="C", speed_kmh=60.0) | kwargs
+    with pytest.raises(InvalidInputError) as info:
+        ride.rms_acceleration(VKDS, **args)
+    assert what in str(info.value)
+
+
+def test_too_coarse_a_step_for_the_band_is_refused():
+    with pytest.raises(InvalidInputError, match="too coarse"):
+        ride.rms_acceleration(VKDS, "C", 90.0, method="time", seeds=2, duration=1.0, dt=0.01)
