@@ -48,6 +48,7 @@ __all__ = [
     "measured_profile",
     "default_coherence",
     "welch_psd",
+    "input_psd",
 ]
 
 #: ISO 8608 classes and their G_d(n_0) (m³).
@@ -500,3 +501,36 @@ def check_class(road_class: Any) -> None:
     """Raise InvalidInputError if ``road_class`` is not a known class or name."""
     spectrum(road_class)
 
+
+
+def input_psd(
+    vehicle: Any,
+    road_class: str | RoadSpectrum,
+    speed_kmh: float,
+    *,
+    duration_s: float = 60.0,
+    dt_s: float = 0.005,
+    seed: int = 0,
+    nperseg: int | None = None,
+    spatial: bool = True,
+    coherence: Callable[[np.ndarray], Any] | str | None = None,
+) -> Any:
+    """Welch PSD of the four wheel inputs of a synthesized road (the paper's Fig. 15).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by spatial frequency n (cycles/m) when ``spatial`` (else f, Hz); columns
+        z_gA..z_gD (m³, or m²/Hz) and ``iso`` — the class line G_d(n) (or G_d(f/v)/v).
+    """
+    import pandas as pd
+
+    inputs = wheel_inputs(vehicle, road_class, speed_kmh, duration_s, dt_s, seed, coherence=coherence)
+    freq, p = welch_psd(inputs, nperseg=nperseg, spatial=spatial)
+    keep = freq > 0
+    spec = spectrum(road_class)
+    line = spec(freq[keep]) if spatial else spec.temporal(freq[keep], inputs.speed_ms)
+    frame = pd.DataFrame(p[keep], columns=["z_gA", "z_gB", "z_gC", "z_gD"])
+    frame["iso"] = line
+    frame.index = pd.Index(freq[keep], name="n (cycles/m)" if spatial else "f (Hz)")
+    return frame
