@@ -139,10 +139,10 @@ class RideResult:
     Attributes
     ----------
     value : float
-        The spectral value, or the Monte-Carlo mean of the per-seed RMS.
+        The spectral value, or the Monte-Carlo ensemble RMS ``sqrt(mean(per_seed**2))``.
     ci_low, ci_high : float
-        Confidence interval of the mean (Student t, ``confidence``); equal to ``value`` for
-        the spectral method.
+        Confidence interval of the Monte-Carlo value (Student t × the delta-method standard
+        error, level ``confidence``); equal to ``value`` for the spectral method.
     per_seed : ndarray
         Per-seed RMS (Monte Carlo), empty for the spectral method.
     n_seeds : int
@@ -167,10 +167,8 @@ class RideResult:
 
     @property
     def standard_error(self) -> float:
-        """Standard error of the Monte-Carlo mean (0 for the spectral method)."""
-        if self.n_seeds < 2:
-            return 0.0
-        return float(np.std(self.per_seed, ddof=1) / math.sqrt(self.n_seeds))
+        """Standard error of the Monte-Carlo value (0 for the spectral method)."""
+        return _ensemble_rms(self.per_seed)[1] if self.n_seeds >= 2 else 0.0
 
     @property
     def comfort(self) -> str:
@@ -254,7 +252,7 @@ def rms_acceleration(
     coherence : None, "default" or callable
         Left/right coherence γ(n) (see :func:`kds.road.wheel_inputs`).
     confidence : float
-        Level of the Monte-Carlo interval (Student t on the per-seed RMS).
+        Level of the Monte-Carlo interval.
 
     Returns
     -------
@@ -292,9 +290,20 @@ def rms_acceleration(
     from scipy.stats import t as student
 
     n = len(per_seed)
-    mean = float(np.mean(per_seed))
-    half = float(student.ppf(0.5 + confidence / 2, n - 1) * np.std(per_seed, ddof=1) / math.sqrt(n))
-    return RideResult(mean, mean - half, mean + half, per_seed, n, "time", w, float(speed_kmh), confidence)
+    value, se = _ensemble_rms(per_seed)
+    half = float(student.ppf(0.5 + confidence / 2, n - 1) * se)
+    return RideResult(value, value - half, value + half, per_seed, n, "time", w, float(speed_kmh), confidence)
+
+
+def _ensemble_rms(per_seed: np.ndarray) -> tuple[float, float]:
+    """sqrt(mean of the per-seed mean squares) and its standard error (delta method:
+    se(ms) / (2 rms)). The mean of per-seed RMS values would be biased low by Jensen's
+    inequality (about −0.15 % for 10 s records), visible at 1000 seeds."""
+    ms = np.asarray(per_seed) ** 2
+    value = float(np.sqrt(ms.mean()))
+    if len(ms) < 2 or value == 0:
+        return value, 0.0
+    return value, float(ms.std(ddof=1) / np.sqrt(len(ms)) / (2 * value))
 
 
 def acceleration_psd(
