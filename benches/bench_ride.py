@@ -51,12 +51,12 @@ def main() -> None:
 
     # --- time domain -------------------------------------------------------------------
     ride.rms_acceleration(veh, cls, speed, "Wk", "time", seeds=2, duration=1.0)  # warm caches
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     mc = ride.rms_acceleration(veh, cls, speed, "Wk", "time", seeds=args.seeds, duration=args.duration)
-    t_kds = time.perf_counter() - t0
+    t_kds, cpu_kds = time.perf_counter() - t0, time.process_time() - c0
     exact = ride.rms_acceleration(veh, cls, speed, "Wk").value
     print(f"kds time method: {args.seeds} seeds x {args.duration} s: {t_kds:.2f} s "
-          f"({t_kds / args.seeds * 1e3:.2f} ms/seed); RMS {mc.value:.4f} "
+          f"wall ({cpu_kds:.2f} s CPU, {t_kds / args.seeds * 1e3:.2f} ms/seed); RMS {mc.value:.4f} "
           f"[{mc.ci_low:.4f}, {mc.ci_high:.4f}] m/s^2, spectral {exact:.4f}")
 
     lin = veh.linearize()
@@ -78,7 +78,9 @@ def main() -> None:
     print(f"baseline scipy.signal.lsim + sosfilt: {per_seed * 1e3:.1f} ms/seed ({n_steps} steps), "
           f"extrapolated to {args.seeds} seeds: {t_base_all:.1f} s; RMS of its seeds "
           f"{np.round(rms_base, 4).tolist()}")
-    print(f"  ratio lsim / kds time method: {t_base_all / t_kds:.1f}x")
+    print(f"  ratio lsim / kds time method: {t_base_all / t_kds:.1f}x (wall clock)")
+    print(f"  (load average now: {', '.join(f'{x:.1f}' for x in os.getloadavg())}; other work on the "
+          "machine inflates the wall clock)")
 
     # --- spectral ------------------------------------------------------------------------
     t_spec = best_of(lambda: ride.rms_acceleration(veh, cls, speed, "Wk"), 7)

@@ -387,8 +387,8 @@ pub struct MonteCarlo {
     pub warmup: f64,
 }
 
-/// The discretized vehicle (+ weighting filter) with its output, in flat row-major form for an
-/// allocation-free step x' = Φ x + G₀ u_k + G₁ u_{k+1} (G₀ = Γ₀ − Γ₁, G₁ = Γ₁).
+/// The discretized vehicle (+ weighting filter) with its output, in flat column-major form for
+/// an allocation-free step x' = Φ x + G₀ u_k + G₁ u_{k+1} (G₀ = Γ₀ − Γ₁, G₁ = Γ₁).
 pub struct Stepper {
     n: usize,
     phi: Vec<f64>,
@@ -421,16 +421,11 @@ impl Stepper {
         c.extend_from_slice(&cf);
         let d = sys.d.map(|v| df * v);
         let disc = Discretized::new(&a, &b, dt, Hold::FirstOrder)?;
-        let phi = (0..n * n).map(|k| disc.phi[(k / n, k % n)]).collect();
-        let mut g = Vec::with_capacity(n * 8);
-        for i in 0..n {
-            for k in 0..4 {
-                g.push(disc.gamma0[(i, k)] - disc.gamma1[(i, k)]);
-            }
-            for k in 0..4 {
-                g.push(disc.gamma1[(i, k)]);
-            }
-        }
+        // Column-major: nalgebra's own storage order.
+        let phi = disc.phi.as_slice().to_vec();
+        let g0 = &disc.gamma0 - &disc.gamma1;
+        let mut g = g0.as_slice().to_vec();
+        g.extend_from_slice(disc.gamma1.as_slice());
         Ok(Stepper { n, phi, g, c, d })
     }
 
@@ -449,28 +444,23 @@ impl Stepper {
     }
 
     /// `out` = Φ x + G₀ u0 + G₁ u1; `uu` = [u0, u1].
+    ///
+    /// Column (axpy) order: out += Φ[:, j] x_j. The inner loop runs down a contiguous column,
+    /// so it vectorizes without reassociating any sum (results are bit-reproducible).
     #[inline]
     pub fn step(&self, x: &[f64], uu: &[f64; 8], out: &mut [f64]) {
         let n = self.n;
-        for (i, o) in out.iter_mut().enumerate().take(n) {
-            let row = &self.phi[i * n..(i + 1) * n];
-            let mut acc = 0.0;
-            // Four partial sums break the add dependency chain (and let it vectorize).
-            let mut p = [0.0; 4];
-            let chunks = row.chunks_exact(4).zip(x.chunks_exact(4));
-            for (r, xv) in chunks {
-                for l in 0..4 {
-                    p[l] += r[l] * xv[l];
-                }
+        let out = &mut out[..n];
+        out.fill(0.0);
+        for (col, &ul) in self.g.chunks_exact(n).zip(uu.iter()) {
+            for (o, gl) in out.iter_mut().zip(col) {
+                *o += gl * ul;
             }
-            for j in (n / 4) * 4..n {
-                acc += row[j] * x[j];
+        }
+        for (col, &xj) in self.phi.chunks_exact(n).zip(x.iter()) {
+            for (o, p) in out.iter_mut().zip(col) {
+                *o += p * xj;
             }
-            let g = &self.g[i * 8..i * 8 + 8];
-            for l in 0..8 {
-                acc += g[l] * uu[l];
-            }
-            *o = acc + (p[0] + p[1]) + (p[2] + p[3]);
         }
     }
 }
