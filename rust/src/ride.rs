@@ -436,11 +436,8 @@ impl Stepper {
     /// y = c·x + d·u.
     #[inline]
     pub fn output(&self, x: &[f64], u: &[f64; 4]) -> f64 {
-        let mut y: f64 = self.c.iter().zip(x).map(|(c, x)| c * x).sum();
-        for k in 0..4 {
-            y += self.d[k] * u[k];
-        }
-        y
+        let y: f64 = self.c.iter().zip(x).map(|(c, x)| c * x).sum();
+        y + self.d.iter().zip(u).map(|(d, u)| d * u).sum::<f64>()
     }
 
     /// `out` = Φ x + G₀ u0 + G₁ u1; `uu` = [u0, u1].

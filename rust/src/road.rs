@@ -554,7 +554,7 @@ impl CoherenceTable {
                 ),
             ));
         }
-        if n.windows(2).any(|w| !(w[1] > w[0])) || n.iter().any(|v| !v.is_finite()) {
+        if n.windows(2).any(|w| w[1] <= w[0] || w[1].is_nan()) || n.iter().any(|v| !v.is_finite()) {
             return Err(KdsError::invalid_input(
                 "coherence",
                 "n must be finite and strictly increasing",
