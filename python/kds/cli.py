@@ -36,6 +36,29 @@ def _spectrum(args: argparse.Namespace) -> int:
     return 0
 
 
+def _ride(args: argparse.Namespace) -> int:
+    from kds import ride
+
+    weighting = None if args.weighting == "none" else args.weighting
+    df = ride.rms_vs_speed(
+        _vehicles(args),
+        args.road_class,
+        args.speed,
+        weighting,
+        monte_carlo=args.seeds > 0,
+        seeds=max(args.seeds, 2),
+        duration=args.duration,
+        progress=args.seeds > 0,
+    )
+    print(df.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    if args.plot:
+        from kds.plots.ride import rms_vs_speed
+
+        rms_vs_speed(df, title=f"RMS acceleration ({weighting or 'unweighted'})").savefig(args.plot)
+        print(f"figure written to {args.plot}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="kds", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -43,6 +66,16 @@ def build_parser() -> argparse.ArgumentParser:
     spectrum.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     spectrum.add_argument("--toml", help="vehicle file (default: the paper preset)")
     spectrum.set_defaults(run=_spectrum)
+    ride = sub.add_parser("ride", help="RMS body acceleration on ISO 8608 roads against speed (m/s^2)")
+    ride.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
+    ride.add_argument("--toml", help="vehicle file (default: the paper preset)")
+    ride.add_argument("--road-class", nargs="+", default=["A", "B", "C", "D"], help="ISO 8608 classes or paper names")
+    ride.add_argument("--speed", nargs="+", type=float, default=[50, 60, 70, 80, 90], help="km/h")
+    ride.add_argument("--weighting", choices=("none", "Wk", "Wd"), default="Wk")
+    ride.add_argument("--seeds", type=int, default=0, help="Monte-Carlo seeds (0: spectral only)")
+    ride.add_argument("--duration", type=float, default=10.0, help="Monte-Carlo record per seed (s)")
+    ride.add_argument("--plot", help="write the figure to this file")
+    ride.set_defaults(run=_ride)
     return parser
 
 
