@@ -20,12 +20,10 @@ import argparse
 import os
 import time
 
-import numpy as np
-from scipy.signal import lsim, sosfilt
-
 import kds
-import kds.ride as ride
-import kds.road as road
+import numpy as np
+from kds import ride, road
+from scipy.signal import lsim, sosfilt
 
 
 def best_of(fn, repeat: int) -> float:
@@ -64,7 +62,7 @@ def main() -> None:
     c = lin.A[nq][None, :]
     d = lin.B[nq, :4][None, :]
     sos = ride.weighting_sos("Wk", 1 / dt)
-    n_steps = int(round((args.duration + warm) / dt)) + 1
+    n_steps = round((args.duration + warm) / dt) + 1
     t_base, rms_base = 0.0, []
     for seed in range(args.baseline_seeds):
         inputs = road.wheel_inputs(veh, cls, speed, args.duration + warm, dt, seed)
@@ -72,7 +70,7 @@ def main() -> None:
         _, y, _ = lsim((lin.A, lin.B[:, :4], c, d), inputs.z, inputs.t, interp=True)
         yw = sosfilt(sos, y)
         t_base += time.perf_counter() - t
-        rms_base.append(np.sqrt(np.mean(yw[int(round(warm / dt)):] ** 2)))
+        rms_base.append(np.sqrt(np.mean(yw[round(warm / dt):] ** 2)))
     per_seed = t_base / args.baseline_seeds
     t_base_all = per_seed * args.seeds
     print(f"baseline scipy.signal.lsim + sosfilt: {per_seed * 1e3:.1f} ms/seed ({n_steps} steps), "

@@ -3,12 +3,10 @@ computation and against Monte Carlo, body points, invariants, bad input."""
 
 from __future__ import annotations
 
+import kds
 import numpy as np
 import pytest
-
-import kds
-import kds.ride as ride
-import kds.road as road
+from kds import ride, road
 from kds.errors import InvalidInputError
 
 VKDS = kds.Vehicle.paper("kds")
@@ -92,7 +90,7 @@ def test_rms_scales_with_the_square_root_of_the_road_class():
 def test_identical_tracks_give_no_roll_on_the_symmetric_vehicle():
     # γ = 1: both tracks identical, so a left/right-symmetric car neither rolls nor has any
     # lateral variation of its vertical acceleration.
-    one = lambda n: np.ones_like(n)  # noqa: E731
+    one = lambda n: np.ones_like(n)
     centre = ride.rms_acceleration(VKDS, "C", 70.0, coherence=one).value
     side = ride.rms_acceleration(VKDS, "C", 70.0, coherence=one, point=(0.0, 0.7)).value
     assert side == pytest.approx(centre, rel=1e-9)
@@ -140,20 +138,20 @@ def test_rms_vs_speed_table():
 @pytest.mark.parametrize(
     "kwargs, what",
     [
-        (dict(road_class="X"), "road_class"),
-        (dict(speed_kmh=-30.0), "speed_kmh"),
-        (dict(speed_kmh=float("nan")), "speed_kmh"),
-        (dict(speed_kmh=0.0), "speed_kmh"),
-        (dict(weighting="Wz"), "weighting"),
-        (dict(method="fem"), "method"),
-        (dict(method="time", seeds=1), "seeds"),
-        (dict(method="time", duration=float("nan")), "duration"),
-        (dict(method="time", dt=-0.001), "dt"),
-        (dict(point=(float("nan"), 0.0)), "point"),
+        ({"road_class": "X"}, "road_class"),
+        ({"speed_kmh": -30.0}, "speed_kmh"),
+        ({"speed_kmh": float("nan")}, "speed_kmh"),
+        ({"speed_kmh": 0.0}, "speed_kmh"),
+        ({"weighting": "Wz"}, "weighting"),
+        ({"method": "fem"}, "method"),
+        ({"method": "time", "seeds": 1}, "seeds"),
+        ({"method": "time", "duration": float("nan")}, "duration"),
+        ({"method": "time", "dt": -0.001}, "dt"),
+        ({"point": (float("nan"), 0.0)}, "point"),
     ],
 )
 def test_bad_input_is_refused_by_name(kwargs, what):
-    args = dict(road_class="C", speed_kmh=60.0) | kwargs
+    args = {"road_class": "C", "speed_kmh": 60.0} | kwargs
     with pytest.raises(InvalidInputError) as info:
         ride.rms_acceleration(VKDS, **args)
     assert what in str(info.value)

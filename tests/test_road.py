@@ -3,17 +3,17 @@ bad input."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
+import kds
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from scipy.signal import welch
-
-import kds
-import kds.road as road
+from kds import road
 from kds.errors import InvalidInputError
+from scipy.signal import welch
 
 WHEELBASE = 1.25 + 1.53  # a + b of the paper preset (m)
 
@@ -21,7 +21,7 @@ WHEELBASE = 1.25 + 1.53  # a + b of the paper preset (m)
 def octave_power(n: np.ndarray, p: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """Power (m²) of a one-sided PSD in each [edges[i], edges[i+1]) band."""
     dn = n[1] - n[0]
-    return np.array([p[(n >= a) & (n < b)].sum() * dn for a, b in zip(edges[:-1], edges[1:])])
+    return np.array([p[(n >= a) & (n < b)].sum() * dn for a, b in itertools.pairwise(edges)])
 
 
 def exact_power(spec: road.RoadSpectrum, edges: np.ndarray) -> np.ndarray:
@@ -164,22 +164,22 @@ def test_measured_profile_gives_the_same_wheel_input_object(tmp_path):
 @pytest.mark.parametrize(
     "kwargs, what",
     [
-        (dict(road_class="Z"), "road_class"),
-        (dict(road_class="I"), "road_class"),
-        (dict(road_class=3), "road_class"),
-        (dict(length_m=-5.0), "length_m"),
-        (dict(length_m=float("nan")), "length_m"),
-        (dict(length_m=0.05), "length_m"),
-        (dict(dx_m=0.0), "dx_m"),
-        (dict(dx_m=float("inf")), "dx_m"),
-        (dict(dx_m=0.5), "dx_m"),
-        (dict(seed=-1), "seed"),
-        (dict(seed=1.5), "seed"),
-        (dict(band=(2.0, 1.0)), "band"),
+        ({"road_class": "Z"}, "road_class"),
+        ({"road_class": "I"}, "road_class"),
+        ({"road_class": 3}, "road_class"),
+        ({"length_m": -5.0}, "length_m"),
+        ({"length_m": float("nan")}, "length_m"),
+        ({"length_m": 0.05}, "length_m"),
+        ({"dx_m": 0.0}, "dx_m"),
+        ({"dx_m": float("inf")}, "dx_m"),
+        ({"dx_m": 0.5}, "dx_m"),
+        ({"seed": -1}, "seed"),
+        ({"seed": 1.5}, "seed"),
+        ({"band": (2.0, 1.0)}, "band"),
     ],
 )
 def test_bad_input_is_refused_by_name(kwargs, what):
-    args = dict(road_class="C", length_m=100.0, dx_m=0.1, seed=0) | kwargs
+    args = {"road_class": "C", "length_m": 100.0, "dx_m": 0.1, "seed": 0} | kwargs
     with pytest.raises(InvalidInputError) as info:
         road.iso8608(**args)
     assert info.value.what == what

@@ -37,19 +37,19 @@ from typing import Any
 import numpy as np
 
 from kds import _core
-from kds.road import RoadSpectrum, _band, _bad, _coherence_table, _speed, spectrum
+from kds.road import RoadSpectrum, _bad, _band, _coherence_table, _speed, spectrum
 
 __all__ = [
     "COMFORT_BANDS",
-    "RideResult",
-    "weighting",
-    "weighting_sos",
-    "comfort_level",
-    "rms_acceleration",
-    "acceleration_psd",
-    "rms_vs_speed",
     "DEFAULT_DT",
     "DEFAULT_WARMUP",
+    "RideResult",
+    "acceleration_psd",
+    "comfort_level",
+    "rms_acceleration",
+    "rms_vs_speed",
+    "weighting",
+    "weighting_sos",
 ]
 
 #: Default Monte-Carlo time step (s), see the module docstring.

@@ -35,20 +35,20 @@ from kds import _core
 from kds.errors import InvalidInputError
 
 __all__ = [
-    "CLASSES",
-    "PAPER_NAMES",
-    "N0",
     "BAND",
+    "CLASSES",
+    "N0",
+    "PAPER_NAMES",
     "RoadSpectrum",
-    "spectrum",
-    "iso8608",
     "Tracks",
     "WheelInputs",
-    "wheel_inputs",
-    "measured_profile",
     "default_coherence",
-    "welch_psd",
     "input_psd",
+    "iso8608",
+    "measured_profile",
+    "spectrum",
+    "welch_psd",
+    "wheel_inputs",
 ]
 
 #: ISO 8608 classes and their G_d(n_0) (m³).
@@ -292,7 +292,7 @@ def iso8608(
     length = _positive("length_m", length_m, "m")
     dx = _positive("dx_m", dx_m, "m")
     band = _band(band)
-    n = int(math.floor(length / dx + 1e-9)) + 1
+    n = math.floor(length / dx + 1e-9) + 1
     if n < 2:
         raise _bad("length_m", f"too short: {length} m gives fewer than 2 samples at dx = {dx} m")
     if dx > 1.0 / (2.0 * band[1]):
@@ -401,7 +401,7 @@ def wheel_inputs(
     duration = _positive("duration_s", duration_s, "s")
     dt = _positive("dt_s", dt_s, "s")
     band = _band(band)
-    n = int(math.floor(duration / dt + 1e-9)) + 1
+    n = math.floor(duration / dt + 1e-9) + 1
     if n < 2:
         raise _bad("duration_s", f"too short: {duration} s gives fewer than 2 samples at dt = {dt} s")
     wb = _wheelbase(vehicle)
@@ -457,7 +457,7 @@ def measured_profile(
             f"profile of {x[-1] - x[0]:.3f} m is too short for {duration} s at {v:.3f} m/s "
             f"plus the wheelbase {wb:.3f} m",
         )
-    n = int(math.floor(duration / dt + 1e-9)) + 1
+    n = math.floor(duration / dt + 1e-9) + 1
     t = np.arange(n) * dt
     front = x[0] + wb + v * t
     rear = front - wb

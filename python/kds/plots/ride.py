@@ -10,7 +10,7 @@ import numpy as np
 from kds import road as _road
 from kds.ride import COMFORT_BANDS
 
-__all__ = ["road_psd", "rms_vs_speed"]
+__all__ = ["rms_vs_speed", "road_psd"]
 
 _COLORS = {"conventional": "tab:blue", "kds": "tab:red"}
 _LABELS = {"conventional": "VCS", "kds": "VKDS"}
