@@ -2,8 +2,8 @@
 //! 90 km/h), the spectral RMS, one exact step and the FFT road synthesis of one seed.
 use criterion::{criterion_group, criterion_main, Criterion};
 use kds::ride::{
-    monte_carlo_mean_square, spectral_rms, wheel_inputs_fft, MonteCarlo, RideSystem, RoadInput,
-    Stepper, Weighting, DEFAULT_PANELS,
+    monte_carlo_mean_square, spectral_rms, wheel_inputs_fft, ModalStepper, MonteCarlo, RideSystem,
+    RoadInput, Stepper, Weighting, DEFAULT_PANELS,
 };
 use kds::road::{SpatialPsd, BAND};
 use kds::{Model, Params, Suspension};
@@ -24,8 +24,11 @@ fn ride_kernels(c: &mut Criterion) {
         warmup: 2.0,
     };
     let stepper = Stepper::new(&sys, Weighting::Wk, opts.dt).expect("discretization works");
+    let modal = ModalStepper::new(&stepper);
     c.bench_function("mc_seed_vkds_wk_10s", |b| {
-        b.iter(|| monte_carlo_mean_square(&stepper, &sys, &road, &opts, black_box(7)))
+        b.iter(|| {
+            monte_carlo_mean_square(&stepper, modal.as_ref(), &sys, &road, &opts, black_box(7))
+        })
     });
     c.bench_function("spectral_rms_vkds_wk", |b| {
         b.iter(|| spectral_rms(&sys, black_box(&road), Weighting::Wk, DEFAULT_PANELS))

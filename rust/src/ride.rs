@@ -462,6 +462,148 @@ impl Stepper {
     }
 }
 
+/// The same step in modal coordinates: Φ = (D V) Λ (D V)⁻¹ (D the balancing of Φ), so a step
+/// costs O(n) complex operations instead of an n × n matvec (≈ 4× fewer flops at n = 40).
+/// Built only when the decomposition reproduces the dense step (checked on a test run);
+/// otherwise `None` and the dense `Stepper` is used. Output y = Re(c̃ · z) + d u.
+pub struct ModalStepper {
+    n: usize,
+    lam_re: Vec<f64>,
+    lam_im: Vec<f64>,
+    /// Modal input columns, 8 × n each (u_k then u_{k+1}).
+    g_re: Vec<f64>,
+    g_im: Vec<f64>,
+    c_re: Vec<f64>,
+    c_im: Vec<f64>,
+    d: [f64; 4],
+}
+
+impl ModalStepper {
+    pub fn new(dense: &Stepper) -> Option<Self> {
+        let n = dense.n;
+        let phi = DMatrix::from_column_slice(n, n, &dense.phi);
+        let scale = balance(&phi);
+        let pb = faer::Mat::<f64>::from_fn(n, n, |i, j| phi[(i, j)] * scale[j] / scale[i]);
+        let evd = faer::linalg::solvers::Eigen::new_from_real(pb.as_ref()).ok()?;
+        let (u, s) = (evd.U(), evd.S());
+        let v = DMatrix::<Complex64>::from_fn(n, n, |i, j| {
+            let e = u[(i, j)];
+            Complex64::new(e.re * scale[i], e.im * scale[i])
+        });
+        let w = v.clone().lu().try_inverse()?;
+        let lam: Vec<Complex64> = (0..n)
+            .map(|k| {
+                let e = s.column_vector()[k];
+                Complex64::new(e.re, e.im)
+            })
+            .collect();
+        let mut g_re = vec![0.0; 8 * n];
+        let mut g_im = vec![0.0; 8 * n];
+        for l in 0..8 {
+            let col = &dense.g[l * n..(l + 1) * n];
+            for k in 0..n {
+                let gk: Complex64 = (0..n).map(|i| w[(k, i)] * col[i]).sum();
+                g_re[l * n + k] = gk.re;
+                g_im[l * n + k] = gk.im;
+            }
+        }
+        let cv: Vec<Complex64> = (0..n)
+            .map(|k| (0..n).map(|i| v[(i, k)] * dense.c[i]).sum())
+            .collect();
+        let modal = ModalStepper {
+            n,
+            lam_re: lam.iter().map(|l| l.re).collect(),
+            lam_im: lam.iter().map(|l| l.im).collect(),
+            g_re,
+            g_im,
+            c_re: cv.iter().map(|c| c.re).collect(),
+            c_im: cv.iter().map(|c| c.im).collect(),
+            d: dense.d,
+        };
+        modal.agrees_with(dense).then_some(modal)
+    }
+
+    /// Run both forms on a deterministic multi-frequency input; accept the modal one if the
+    /// outputs agree to 1e-9 of their RMS.
+    fn agrees_with(&self, dense: &Stepper) -> bool {
+        let n = self.n;
+        let (mut x, mut nx) = (vec![0.0; n], vec![0.0; n]);
+        let (mut zr, mut zi) = (vec![0.0; n], vec![0.0; n]);
+        let road = |k: usize| -> [f64; 4] {
+            let t = k as f64;
+            [
+                (0.05 * t).sin(),
+                (0.31 * t).cos(),
+                (0.011 * t).sin(),
+                (1.3 * t).cos(),
+            ]
+            .map(|v| 1e-2 * v)
+        };
+        let (mut err, mut norm) = (0.0, 0.0);
+        for k in 0..2000 {
+            let (u0, u1) = (road(k), road(k + 1));
+            let y_dense = dense.output(&x, &u0);
+            let y_modal = self.output(&zr, &zi, &u0);
+            err += (y_dense - y_modal).powi(2);
+            norm += y_dense * y_dense;
+            let mut uu = [0.0; 8];
+            uu[..4].copy_from_slice(&u0);
+            uu[4..].copy_from_slice(&u1);
+            dense.step(&x, &uu, &mut nx);
+            std::mem::swap(&mut x, &mut nx);
+            self.step(&mut zr, &mut zi, &uu);
+        }
+        norm > 0.0 && err.is_finite() && err <= 1e-18 * norm
+    }
+
+    #[inline]
+    pub fn output(&self, zr: &[f64], zi: &[f64], u: &[f64; 4]) -> f64 {
+        let mut lanes = [0.0; 4];
+        let n4 = self.n / 4 * 4;
+        for (((a, b), c), e) in zr[..n4]
+            .chunks_exact(4)
+            .zip(zi[..n4].chunks_exact(4))
+            .zip(self.c_re[..n4].chunks_exact(4))
+            .zip(self.c_im[..n4].chunks_exact(4))
+        {
+            for l in 0..4 {
+                lanes[l] += c[l] * a[l] - e[l] * b[l];
+            }
+        }
+        let mut y = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
+        for k in n4..self.n {
+            y += self.c_re[k] * zr[k] - self.c_im[k] * zi[k];
+        }
+        y + self.d.iter().zip(u).map(|(d, u)| d * u).sum::<f64>()
+    }
+
+    /// z ← Λ z + G̃ [u_k, u_{k+1}], in place.
+    #[inline]
+    pub fn step(&self, zr: &mut [f64], zi: &mut [f64], uu: &[f64; 8]) {
+        let n = self.n;
+        for (((r, i), lr), li) in zr
+            .iter_mut()
+            .zip(zi.iter_mut())
+            .zip(&self.lam_re)
+            .zip(&self.lam_im)
+        {
+            let (a, b) = (*r, *i);
+            *r = lr * a - li * b;
+            *i = lr * b + li * a;
+        }
+        for (l, &ul) in uu.iter().enumerate() {
+            let (gr, gi) = (
+                &self.g_re[l * n..(l + 1) * n],
+                &self.g_im[l * n..(l + 1) * n],
+            );
+            for (((r, i), a), b) in zr.iter_mut().zip(zi.iter_mut()).zip(gr).zip(gi) {
+                *r += a * ul;
+                *i += b * ul;
+            }
+        }
+    }
+}
+
 /// The four wheel inputs of one seed at samples t_k = k dt, k < M (a power of two ≥ `samples`):
 /// grid tracks of period M v dt (so nothing repeats within the run), sampled by two inverse
 /// FFTs; the rear inputs are the front tracks at x − (a + b), exact (a phase per component).
@@ -490,6 +632,7 @@ pub fn wheel_inputs_fft(
 /// Mean square of the output over `duration` after `warmup`, for one seed.
 pub fn monte_carlo_mean_square(
     stepper: &Stepper,
+    modal: Option<&ModalStepper>,
     sys: &RideSystem,
     road: &RoadInput,
     opts: &MonteCarlo,
@@ -498,21 +641,35 @@ pub fn monte_carlo_mean_square(
     let n_warm = (opts.warmup / opts.dt).round() as usize;
     let n_rec = (opts.duration / opts.dt).round() as usize;
     let [za, zb, zc, zd] = wheel_inputs_fft(sys, road, opts.dt, n_warm + n_rec + 1, seed)?;
-    let n = stepper.n_states();
-    let mut x = vec![0.0; n];
-    let mut next = vec![0.0; n];
     let mut uu = [0.0; 8];
     let mut sum = 0.0;
-    for k in 0..n_warm + n_rec {
-        let u = [za[k], zb[k], zc[k], zd[k]];
-        if k >= n_warm {
-            let y = stepper.output(&x, &u);
-            sum += y * y;
+    let n = stepper.n_states();
+    if let Some(modal) = modal {
+        let (mut zr, mut zi) = (vec![0.0; n], vec![0.0; n]);
+        for k in 0..n_warm + n_rec {
+            let u = [za[k], zb[k], zc[k], zd[k]];
+            if k >= n_warm {
+                let y = modal.output(&zr, &zi, &u);
+                sum += y * y;
+            }
+            uu[..4].copy_from_slice(&u);
+            uu[4..].copy_from_slice(&[za[k + 1], zb[k + 1], zc[k + 1], zd[k + 1]]);
+            modal.step(&mut zr, &mut zi, &uu);
         }
-        uu[..4].copy_from_slice(&u);
-        uu[4..].copy_from_slice(&[za[k + 1], zb[k + 1], zc[k + 1], zd[k + 1]]);
-        stepper.step(&x, &uu, &mut next);
-        std::mem::swap(&mut x, &mut next);
+    } else {
+        let mut x = vec![0.0; n];
+        let mut next = vec![0.0; n];
+        for k in 0..n_warm + n_rec {
+            let u = [za[k], zb[k], zc[k], zd[k]];
+            if k >= n_warm {
+                let y = stepper.output(&x, &u);
+                sum += y * y;
+            }
+            uu[..4].copy_from_slice(&u);
+            uu[4..].copy_from_slice(&[za[k + 1], zb[k + 1], zc[k + 1], zd[k + 1]]);
+            stepper.step(&x, &uu, &mut next);
+            std::mem::swap(&mut x, &mut next);
+        }
     }
     let ms = sum / n_rec as f64;
     if !ms.is_finite() {
@@ -576,9 +733,12 @@ pub fn monte_carlo_rms(
         ));
     }
     let stepper = Stepper::new(sys, weighting, opts.dt)?;
+    let modal = ModalStepper::new(&stepper);
     seeds
         .par_iter()
-        .map(|&s| monte_carlo_mean_square(&stepper, sys, road, opts, s).map(f64::sqrt))
+        .map(|&s| {
+            monte_carlo_mean_square(&stepper, modal.as_ref(), sys, road, opts, s).map(f64::sqrt)
+        })
         .collect()
 }
 
@@ -700,6 +860,19 @@ mod tests {
             "MC {mean} ± {se} vs {}",
             exact * exact
         );
+    }
+
+    #[test]
+    fn modal_form_is_accepted_and_matches_the_dense_step() {
+        for susp in [Suspension::Kds, Suspension::Conventional] {
+            let model = Model::new(susp, Params::paper()).unwrap();
+            let sys = RideSystem::new(&model, Some((1.0, -0.5))).unwrap();
+            for w in [Weighting::None, Weighting::Wk, Weighting::Wd] {
+                let dense = Stepper::new(&sys, w, 0.002).unwrap();
+                // `new` itself checks agreement over 2000 steps to 1e-9 of the output RMS.
+                assert!(ModalStepper::new(&dense).is_some(), "{susp:?} {w:?}");
+            }
+        }
     }
 
     #[test]
