@@ -13,9 +13,13 @@ Two methods, the same answer for the linear model:
     period_m=M v dt)``, M the power of two ≥ the samples, so nothing repeats within a run) is
     sampled by inverse FFT, the rear wheels exactly delayed, and drives the linear model discretized exactly
     with a first-order hold, the weighting filter's states appended (so the filter is exact
-    too); seeds run in parallel in Rust with the GIL released. Each seed starts at equilibrium
-    and a warm-up (default 2 s, > 4.5 times the slowest body/wheel decay time, 0.43 s) is
-    discarded. The default step, 2 ms, samples the band's top (2.83 cycles/m = 70 Hz at
+    too), stepped in the modal coordinates of the discrete transition matrix (checked against
+    the dense step at set-up; the dense step is the fallback); seeds run in parallel in Rust
+    with the GIL released. Each seed starts at equilibrium and a warm-up (default 2 s, > 4.5
+    times the slowest body/wheel decay time, 0.43 s) is discarded. (The VKDS also has a real
+    circuit root with a 25 min time constant — pressure equalization through the piston
+    leakage — which the road hardly excites: Monte Carlo with 1000 seeds agrees with the
+    spectral value to 0.3 %.) The default step, 2 ms, samples the band's top (2.83 cycles/m = 70 Hz at
     90 km/h) 7 times a period; the linear interpolation then loses < 6 % of amplitude at 70 Hz,
     where the body acceleration is already small (the test compares with the spectral value).
 
