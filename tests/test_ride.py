@@ -160,3 +160,14 @@ def test_bad_input_is_refused_by_name(kwargs, what):
 def test_too_coarse_a_step_for_the_band_is_refused():
     with pytest.raises(InvalidInputError, match="too coarse"):
         ride.rms_acceleration(VKDS, "C", 90.0, method="time", seeds=2, duration=1.0, dt=0.01)
+
+
+def test_monte_carlo_with_coherent_tracks_agrees_with_the_spectral_value():
+    # The coherence enters the spectral method as 2γ Re(h_L h_R*) and the time method as
+    # mixed track amplitudes: two independent routes to the same number.
+    point = (0.0, 0.6)
+    exact = ride.rms_acceleration(VKDS, "C", 60.0, "Wk", point=point, coherence="default").value
+    independent = ride.rms_acceleration(VKDS, "C", 60.0, "Wk", point=point).value
+    assert exact < independent  # coherent tracks excite less roll
+    mc = ride.rms_acceleration(VKDS, "C", 60.0, "Wk", "time", seeds=range(24), duration=8.0, point=point, coherence="default")
+    assert abs(mc.value - exact) < 3 * mc.standard_error, (mc.value, mc.standard_error, exact)

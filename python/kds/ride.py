@@ -291,11 +291,11 @@ def rms_acceleration(
         model, spec.gd0, spec.n0, spec.waviness, band, v, seed_list,
         float(dt), float(duration), float(warmup), w, p, coh,
     )
-    from scipy.stats import t as student
+    from scipy.special import stdtrit  # Student t quantile; scipy.stats imports far more
 
     n = len(per_seed)
     value, se = _ensemble_rms(per_seed)
-    half = float(student.ppf(0.5 + confidence / 2, n - 1) * se)
+    half = float(stdtrit(n - 1, 0.5 + confidence / 2) * se)
     return RideResult(value, value - half, value + half, per_seed, n, "time", w, float(speed_kmh), confidence)
 
 
