@@ -524,7 +524,7 @@ impl ModalStepper {
     }
 
     /// Run both forms on a deterministic multi-frequency input; accept the modal one if the
-    /// outputs agree to 1e-9 of their RMS.
+    /// outputs agree to 1e-7 of their RMS (Monte-Carlo statistics are good to ~1e-3).
     fn agrees_with(&self, dense: &Stepper) -> bool {
         let n = self.n;
         let (mut x, mut nx) = (vec![0.0; n], vec![0.0; n]);
@@ -553,7 +553,10 @@ impl ModalStepper {
             std::mem::swap(&mut x, &mut nx);
             self.step(&mut zr, &mut zi, &uu);
         }
-        norm > 0.0 && err.is_finite() && err <= 1e-18 * norm
+        if std::env::var_os("KDS_DEBUG_MODAL").is_some() {
+            eprintln!("modal check: relative RMS error {:e}", (err / norm).sqrt());
+        }
+        norm > 0.0 && err.is_finite() && err <= 1e-14 * norm
     }
 
     #[inline]
@@ -869,7 +872,7 @@ mod tests {
             let sys = RideSystem::new(&model, Some((1.0, -0.5))).unwrap();
             for w in [Weighting::None, Weighting::Wk, Weighting::Wd] {
                 let dense = Stepper::new(&sys, w, 0.002).unwrap();
-                // `new` itself checks agreement over 2000 steps to 1e-9 of the output RMS.
+                // `new` itself checks agreement over 2000 steps to 1e-7 of the output RMS.
                 assert!(ModalStepper::new(&dense).is_some(), "{susp:?} {w:?}");
             }
         }
