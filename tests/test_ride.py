@@ -171,3 +171,16 @@ def test_monte_carlo_with_coherent_tracks_agrees_with_the_spectral_value():
     assert exact < independent  # coherent tracks excite less roll
     mc = ride.rms_acceleration(VKDS, "C", 60.0, "Wk", "time", seeds=range(24), duration=8.0, point=point, coherence="default")
     assert abs(mc.value - exact) < 3 * mc.standard_error, (mc.value, mc.standard_error, exact)
+
+
+def test_figures_are_built_headless(tmp_path):
+    from kds.plots import ride as ride_plots
+
+    df = ride.rms_vs_speed([VCS, VKDS], ["B"], [50, 90], "Wk", seeds=3, duration=1.0)
+    fig = ride_plots.rms_vs_speed(df, title="Wk")
+    fig.savefig(tmp_path / "fig16.png")
+    fig15 = ride_plots.road_psd(VKDS, "C", 72.0, duration_s=20.0, nperseg=1024)
+    fig15.savefig(tmp_path / "fig15.png")
+    assert (tmp_path / "fig16.png").stat().st_size > 0 and (tmp_path / "fig15.png").stat().st_size > 0
+    psd = road.input_psd(VKDS, "C", 72.0, duration_s=20.0, nperseg=1024)
+    assert list(psd.columns) == ["z_gA", "z_gB", "z_gC", "z_gD", "iso"]
