@@ -147,6 +147,7 @@ def test_rms_vs_speed_table():
         ({"method": "time", "seeds": 1}, "seeds"),
         ({"method": "time", "duration": float("nan")}, "duration"),
         ({"method": "time", "dt": -0.001}, "dt"),
+        ({"method": "time", "duration": 1e6}, "duration"),
         ({"point": (float("nan"), 0.0)}, "point"),
     ],
 )

@@ -714,6 +714,9 @@ impl MonteCarlo {
     }
 }
 
+/// Most samples per Monte-Carlo seed (2^24: 9.3 h at 2 ms).
+pub const MAX_SAMPLES: usize = 1 << 24;
+
 /// RMS (m/s²) of each seed, seeds in parallel (rayon; respects RAYON_NUM_THREADS).
 pub fn monte_carlo_rms(
     sys: &RideSystem,
@@ -732,6 +735,18 @@ pub fn monte_carlo_rms(
                 "{} s samples the road every {dx:.4} m at {} m/s, too coarse for the band's \
                  upper limit {} cycles/m (needs v dt < 1/(2 n_hi))",
                 opts.dt, road.speed, road.band.1
+            ),
+        ));
+    }
+    let samples = (opts.warmup + opts.duration) / opts.dt;
+    if samples > MAX_SAMPLES as f64 {
+        return Err(KdsError::invalid_input(
+            "duration",
+            format!(
+                "warm-up + duration = {} s at dt = {} s is {samples:.3e} samples per seed, over \
+                 the limit {MAX_SAMPLES} (each seed's road is held in memory)",
+                opts.warmup + opts.duration,
+                opts.dt
             ),
         ));
     }
