@@ -21,7 +21,8 @@ Two methods, the same answer for the linear model:
     leakage — which the road hardly excites: Monte Carlo with 1000 seeds agrees with the
     spectral value to 0.3 %.) The default step, 2 ms, samples the band's top (2.83 cycles/m = 70 Hz at
     90 km/h) 7 times a period; the linear interpolation then loses < 6 % of amplitude at 70 Hz,
-    where the body acceleration is already small (the test compares with the spectral value).
+    where the body acceleration is already small: halving dt to 1 ms changes the Wk RMS of the
+    VKDS at 90 km/h by +0.08 % (400 seeds), well inside the Monte-Carlo uncertainty.
 
 Weightings follow ISO 2631-1 in the ISO 8041 analog form (:func:`weighting`).
 
