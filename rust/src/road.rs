@@ -10,6 +10,11 @@
 //! A sum of cosines can be evaluated at any x, so the rear wheel's input is the front track at
 //! x − (a + b) exactly (a phase factor per component), not a shifted sample sequence.
 //!
+//! For long Monte-Carlo runs, `grid_tracks` puts the cosines on the grid n_m = m / period
+//! instead (cell-integrated amplitudes, no jitter, period ≥ the run so nothing repeats), and
+//! `sample_fft_pair` samples two such tracks at any offsets with one inverse FFT — exact at the
+//! samples, ~10× cheaper than the recurrence of `Sampler`.
+//!
 //! Random numbers: xoshiro256++ (Blackman & Vigna 2019) seeded by SplitMix64 from the user's
 //! seed, hand-written (30 lines) so that a seed gives the same road on every platform and every
 //! future version of the dependencies. Independent streams (left track, right track) are the
