@@ -14,6 +14,14 @@ __all__ = [
     "modal_dlog_det",
     "modal_search",
     "modal_lumped_poles",
+    "road_tracks",
+    "sample_tracks",
+    "weighting_response",
+    "weighting_sections",
+    "ride_spectral_rms",
+    "ride_output_psd",
+    "ride_monte_carlo",
+    "ride_slowest_decay_time",
 ]
 
 __version__: str
@@ -49,3 +57,62 @@ def modal_search(
     model: Model, f_lo: float, f_hi: float, lines: str, grid: int = 48
 ) -> dict[str, Any]: ...
 def modal_lumped_poles(model: Model) -> _C128: ...
+
+_Coherence = tuple[_F64, _F64] | None
+
+def road_tracks(
+    gd0: float,
+    n0: float,
+    waviness: float,
+    band_lo: float,
+    band_hi: float,
+    components: int,
+    seed: int,
+    coherence: _Coherence = None,
+    period: float | None = None,
+) -> Any: ...
+def sample_tracks(
+    tracks: list[tuple[_F64, _C128]], offsets: list[float], x0: float, dx: float, n_samples: int
+) -> _F64: ...
+def weighting_response(name: str, f: _F64) -> _C128: ...
+def weighting_sections(name: str) -> list[tuple[list[float], list[float]]]: ...
+def ride_spectral_rms(
+    model: Model,
+    gd0: float,
+    n0: float,
+    waviness: float,
+    band: tuple[float, float],
+    speed: float,
+    weighting: str | None = None,
+    point: tuple[float, float] | None = None,
+    coherence: _Coherence = None,
+    panels: int = ...,
+) -> float: ...
+def ride_output_psd(
+    model: Model,
+    gd0: float,
+    n0: float,
+    waviness: float,
+    band: tuple[float, float],
+    speed: float,
+    f: _F64,
+    weighting: str | None = None,
+    point: tuple[float, float] | None = None,
+    coherence: _Coherence = None,
+) -> _F64: ...
+def ride_monte_carlo(
+    model: Model,
+    gd0: float,
+    n0: float,
+    waviness: float,
+    band: tuple[float, float],
+    speed: float,
+    seeds: list[int],
+    dt: float,
+    duration: float,
+    warmup: float,
+    weighting: str | None = None,
+    point: tuple[float, float] | None = None,
+    coherence: _Coherence = None,
+) -> Any: ...
+def ride_slowest_decay_time(model: Model) -> float: ...

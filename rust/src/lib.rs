@@ -7,6 +7,8 @@ pub mod linear;
 pub mod modal;
 pub mod model;
 pub mod params;
+pub mod ride;
+pub mod road;
 
 #[cfg(feature = "python")]
 mod python;

@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 mod modal;
+mod ride;
 
 /// Raise `err` as the matching `kds.errors` exception.
 pub(crate) fn to_pyerr(err: KdsError) -> PyErr {
@@ -297,6 +298,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_function(wrap_pyfunction!(parameter_specs, m)?)?;
     modal::register(m)?;
+    ride::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
