@@ -209,6 +209,99 @@ def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     return section
 
 
+def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
+    import numpy as np
+
+    from kds import road
+    from kds.plots import ride as ride_plots
+
+    vehicle = next(iter(vehicles.values()))
+    speed = 72.0
+    duration = 30.0 if options.quick else 120.0
+    section = Section(
+        "road_psd",
+        "Random road inputs (the paper's Fig. 15)",
+        intro="ISO 8608 class-C road synthesized by a sum of cosines, left and right tracks "
+        "independent, rear wheels delayed by (a + b)/v exactly; Welch PSD of the four wheel "
+        f"inputs at {speed:g} km/h against the class lines.",
+    )
+    psd = road.input_psd(vehicle, "C", speed, duration_s=duration)
+    n = psd.index.to_numpy()
+    spec = road.spectrum("C")
+    band = (n >= 0.05) & (n <= 2.0)
+    ratio = psd.loc[band, ["z_gA", "z_gB", "z_gC", "z_gD"]].to_numpy() / spec(n[band])[:, None]
+    mean_ratio = float(np.exp(np.mean(np.log(ratio))))
+    section.numbers["C_psd_over_class_line_geomean"] = mean_ratio
+    fig = ride_plots.road_psd(vehicle, "C", speed, duration_s=duration)
+    section.figures.append(
+        Figure(
+            "road_psd_C",
+            fig,
+            f"Displacement PSD of the four wheel inputs (class C, {speed:g} km/h, "
+            f"{duration:g} s): over 0.05–2 cycles/m the estimate is on average "
+            f"{mean_ratio:.2f} × the ISO 8608 line G_d(n).",
+        )
+    )
+    section.tables.append(Table("road_psd_C", psd, "Welch PSD of the wheel inputs (m³)."))
+    return section
+
+
+def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
+    import numpy as np
+
+    from kds import ride
+    from kds.plots import ride as ride_plots
+
+    seeds = 8 if options.quick else 64
+    section = Section(
+        "ride",
+        "Ride comfort against speed (the paper's Fig. 16)",
+        intro="RMS vertical acceleration of the sprung mass at its CG on ISO 8608 classes A–D "
+        "(the paper's smooth, medium-smooth, medium-rough and rough), 50–90 km/h: exact spectral "
+        f"value (lines) and Monte-Carlo simulation ({seeds} seeds × 10 s, points with 95 % "
+        "confidence intervals).",
+    )
+    vs = list(vehicles.values())
+    for weighting in (None, "Wk"):
+        tag = weighting or "unweighted"
+        df = ride.rms_vs_speed(
+            vs, ("A", "B", "C", "D"), (50, 60, 70, 80, 90), weighting, seeds=seeds, duration=10.0
+        )
+        inside = float(
+            np.mean((df["spectral"] >= df["ci_low"]) & (df["spectral"] <= df["ci_high"]))
+        )
+        section.numbers[f"{tag}_mc_ci_covers_spectral_fraction"] = inside
+        caption = (
+            f"RMS body acceleration ({tag}, m/s²). The Monte-Carlo 95 % interval contains the "
+            f"spectral value in {100 * inside:.0f} % of the {len(df)} cases."
+        )
+        if len(vehicles) == 2:
+            pick = df[(df.road_class == "C") & (df.speed_kmh == 90)].set_index("suspension")
+            a, b = pick.loc["conventional", "spectral"], pick.loc["kds", "spectral"]
+            section.numbers[f"{tag}_C90_VCS"] = float(a)
+            section.numbers[f"{tag}_C90_VKDS"] = float(b)
+            caption += (
+                f" Class C at 90 km/h: VCS {a:.3f}, VKDS {b:.3f} m/s² ({_pct(b, a)}); at the CG the "
+                "two differ little, because the interconnection acts in roll and warp, not bounce."
+            )
+        section.figures.append(Figure(f"rms_vs_speed_{tag}", ride_plots.rms_vs_speed(df), caption))
+        section.tables.append(Table(f"rms_vs_speed_{tag}", df, caption, index=False))
+    if len(vehicles) == 2:
+        point = (0.0, vehicles["kds"].t_f)
+        values = {
+            name: ride.rms_acceleration(v, "C", 90.0, weighting="Wk", point=point).value
+            for name, v in vehicles.items()
+        }
+        section.numbers["Wk_C90_side_VCS"] = values["conventional"]
+        section.numbers["Wk_C90_side_VKDS"] = values["kds"]
+        section.intro += (
+            f" Beside the CG, at the body side (x, y) = (0, {point[1]:g}) m, roll contributes: "
+            f"class C, 90 km/h, Wk-weighted, VCS {values['conventional']:.3f} and VKDS "
+            f"{values['kds']:.3f} m/s² ({_pct(values['kds'], values['conventional'])})."
+        )
+    return section
+
+
 def _named(name: str, build):
     build.__name__ = name
     return build
@@ -223,6 +316,8 @@ def reproduce(options: Options) -> Report:
     builders = [
         _named("parameters", lambda: _parameters_section(vehicles)),
         _named("modes", lambda: _modal_section(vehicles, options)),
+        _named("road", lambda: _road_psd_section(vehicles, options)),
+        _named("ride", lambda: _ride_section(vehicles, options)),
     ]
     return run_report(
         "kds: modal and dynamic analysis of a vehicle with kinetic dynamic suspension",
