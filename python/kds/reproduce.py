@@ -267,13 +267,14 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
         df = ride.rms_vs_speed(
             vs, ("A", "B", "C", "D"), (50, 60, 70, 80, 90), weighting, seeds=seeds, duration=10.0
         )
-        inside = float(
-            np.mean((df["spectral"] >= df["ci_low"]) & (df["spectral"] <= df["ci_high"]))
-        )
-        section.numbers[f"{tag}_mc_ci_covers_spectral_fraction"] = inside
+        deviation = float(np.max(np.abs(df["mc"] / df["spectral"] - 1.0)))
+        half_width = float(np.median((df["ci_high"] - df["ci_low"]) / (2.0 * df["spectral"])))
+        section.numbers[f"{tag}_mc_max_rel_deviation"] = deviation
+        section.numbers[f"{tag}_mc_median_rel_ci_half_width"] = half_width
         caption = (
-            f"RMS body acceleration ({tag}, m/s²). The Monte-Carlo 95 % interval contains the "
-            f"spectral value in {100 * inside:.0f} % of the {len(df)} cases."
+            f"RMS body acceleration ({tag}, m/s²). Monte Carlo and the exact spectral value differ "
+            f"by at most {100 * deviation:.1f} % (median 95 % half-width {100 * half_width:.1f} %; "
+            "the same seeds serve every class and speed, so the deviations are correlated)."
         )
         if len(vehicles) == 2:
             pick = df[(df.road_class == "C") & (df.speed_kmh == 90)].set_index("suspension")
@@ -281,8 +282,8 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
             section.numbers[f"{tag}_C90_VCS"] = float(a)
             section.numbers[f"{tag}_C90_VKDS"] = float(b)
             caption += (
-                f" Class C at 90 km/h: VCS {a:.3f}, VKDS {b:.3f} m/s² ({_pct(b, a)}); at the CG the "
-                "two differ little, because the interconnection acts in roll and warp, not bounce."
+                f" Class C at 90 km/h: VCS {a:.3f}, VKDS {b:.3f} m/s² ({_pct(b, a)}); at the CG "
+                "the two differ little, because the interconnection acts in roll and warp, not bounce."
             )
         section.figures.append(Figure(f"rms_vs_speed_{tag}", ride_plots.rms_vs_speed(df), caption))
         section.tables.append(Table(f"rms_vs_speed_{tag}", df, caption, index=False))
