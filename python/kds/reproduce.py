@@ -283,7 +283,7 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
             section.numbers[f"{tag}_C90_VKDS"] = float(b)
             caption += (
                 f" Class C at 90 km/h: VCS {a:.3f}, VKDS {b:.3f} m/s² ({_pct(b, a)}); at the CG "
-                "the two differ little, because the interconnection acts in roll and warp, not bounce."
+                "the two differ little: the interconnection acts in roll and warp, not bounce."
             )
         section.figures.append(Figure(f"rms_vs_speed_{tag}", ride_plots.rms_vs_speed(df), caption))
         section.tables.append(Table(f"rms_vs_speed_{tag}", df, caption, index=False))
