@@ -209,6 +209,167 @@ def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     return section
 
 
+def _peak(values) -> float:
+    import numpy as np
+
+    return float(np.max(np.abs(values)))
+
+
+def _compare(numbers: dict[str, float], what: str, unit: str, by_tag: dict[str, float]) -> str:
+    """'what: VCS x unit, VKDS y unit (±z %)' with the numbers recorded."""
+    for tag, value in by_tag.items():
+        numbers[f"{what}_{tag}"] = value
+    text = ", ".join(f"{tag} {value:.3g} {unit}" for tag, value in by_tag.items())
+    if "VCS" in by_tag and "VKDS" in by_tag:
+        text += f" ({_pct(by_tag['VKDS'], by_tag['VCS'])})"
+    return text
+
+
+def _manoeuvre_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
+    import math
+
+    from kds import scenarios
+    from kds.plots import time as time_plots
+    from kds.simulation import simulate_batch
+
+    manoeuvres = {"fishhook": scenarios.fishhook(), "slalom": scenarios.slalom()}
+    section = Section(
+        "manoeuvres",
+        "Fishhook and slalom: roll of VCS and VKDS (the paper's Figs. 6–8)",
+        intro="Equivalent lateral acceleration entering as the roll moment M_x = m_s h a_y; "
+        "nonlinear model, fixed-step RK4 (the paper's integrator) below the stability limit "
+        "the code computes from the linear spectrum.",
+    )
+    section.figures.append(
+        Figure(
+            "lateral_acceleration_inputs",
+            time_plots.lateral_acceleration_inputs(*manoeuvres.values()),
+            "The two lateral-acceleration inputs: fishhook (±0.5 g) and slalom (0.4 g, 0.5 Hz, "
+            "3 periods).",
+        )
+    )
+    pairs = [(v, sc) for sc in manoeuvres.values() for v in vehicles.values()]
+    results = simulate_batch(pairs)
+    k = 0
+    for name in manoeuvres:
+        runs = results[k : k + len(vehicles)]
+        k += len(vehicles)
+        tags = [NAMES[v.suspension] for v in vehicles.values()]
+        roll = {t: math.degrees(_peak(r["roll"])) for t, r in zip(tags, runs, strict=True)}
+        rate = {t: math.degrees(_peak(r["roll_rate"])) for t, r in zip(tags, runs, strict=True)}
+        caption = (
+            f"{name.capitalize()}: roll angle and roll rate. Peak roll angle "
+            + _compare(section.numbers, f"{name}_peak_roll_deg", "°", roll)
+            + "; peak roll rate "
+            + _compare(section.numbers, f"{name}_peak_roll_rate_deg_s", "°/s", rate)
+            + "."
+        )
+        section.figures.append(
+            Figure(f"{name}_roll", time_plots.roll_comparison(runs, title=name), caption)
+        )
+    return section
+
+
+def _pressure_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
+    import math
+
+    from kds import scenarios
+    from kds.plots import time as time_plots
+    from kds.simulation import pressure_sweep
+
+    section = Section(
+        "pressure",
+        "Oil-pressure sweep: roll of the VKDS at 20, 30 and 40 bar (the paper's Figs. 9–10)",
+        intro="Mean pressure P_0 varied with the accumulator precharge P_p fixed; the gas is "
+        "stiffer at higher P_0 (C_a = V_p P_p / (n P_0²)).",
+    )
+    vkds = vehicles["kds"]
+    for name, scenario in (("fishhook", scenarios.fishhook()), ("slalom", scenarios.slalom())):
+        sweep = pressure_sweep(vkds, scenario)
+        peaks = {f"{p / 1e5:g} bar": math.degrees(_peak(r["roll"])) for p, r in sweep.items()}
+        for label, value in peaks.items():
+            section.numbers[f"{name}_peak_roll_deg_{label.replace(' ', '')}"] = value
+        text = ", ".join(f"{label}: {value:.3f}°" for label, value in peaks.items())
+        section.figures.append(
+            Figure(
+                f"pressure_sweep_{name}",
+                time_plots.pressure_sweep_roll(sweep, title=name),
+                f"{name.capitalize()}: VKDS roll angle at three oil pressures; peak roll {text}.",
+            )
+        )
+    return section
+
+
+def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
+    import math
+
+    import numpy as np
+
+    from kds import scenarios
+    from kds.plots import time as time_plots
+    from kds.simulation import simulate_batch
+
+    section = Section(
+        "warp_bump",
+        "Warp (articulation) and one-sided bump (the paper's Figs. 11–14)",
+        intro="Warp: road inputs ±0.03 m at 1 Hz, diagonally opposite (A and D up while B and C "
+        "go down). Bump: a 6 cm, 2 m long cosine bump under the left wheels at 3.6 km/h, the "
+        "rear wheel meeting it (a + b)/v later.",
+    )
+    warp, bump = scenarios.warp(), scenarios.bump(side="left")
+    vs = list(vehicles.values())
+    tags = [NAMES[v.suspension] for v in vs]
+    results = simulate_batch([(v, sc) for sc in (warp, bump) for v in vs])
+    warp_runs, bump_runs = results[: len(vs)], results[len(vs) :]
+    defl_a = {t: 1e3 * _peak(r["deflection_A"]) for t, r in zip(tags, warp_runs, strict=True)}
+    defl_d = {t: 1e3 * _peak(r["deflection_D"]) for t, r in zip(tags, warp_runs, strict=True)}
+    roll = {t: math.degrees(_peak(r["roll"])) for t, r in zip(tags, warp_runs, strict=True)}
+    section.figures.append(
+        Figure(
+            "warp_response",
+            time_plots.warp_response(warp_runs),
+            "Warp: suspension deflection at A and D and roll angle. Peak deflection at A "
+            + _compare(section.numbers, "warp_peak_deflection_A_mm", "mm", defl_a)
+            + "; at D "
+            + _compare(section.numbers, "warp_peak_deflection_D_mm", "mm", defl_d)
+            + "; peak roll "
+            + _compare(section.numbers, "warp_peak_roll_deg", "°", roll)
+            + ". The soft warp path of the KDS lets the wheels follow the road.",
+        )
+    )
+    section.figures.append(
+        Figure(
+            "bump_inputs",
+            time_plots.bump_inputs(bump_runs[0]),
+            "Bump inputs under the left wheels (A, then C), the right wheels on flat road.",
+        )
+    )
+    parts = []
+    for wheel in "ABCD":
+        peaks = {t: _peak(r[f"tyre_force_{wheel}"]) for t, r in zip(tags, bump_runs, strict=True)}
+        parts.append(
+            f"{wheel}: " + _compare(section.numbers, f"bump_peak_tyre_force_{wheel}_N", "N", peaks)
+        )
+    lowest = {
+        t: float(np.min([np.min(r[f"tyre_load_ratio_{w}"]) for w in "ABCD"]))
+        for t, r in zip(tags, bump_runs, strict=True)
+    }
+    for t, v in lowest.items():
+        section.numbers[f"bump_min_tyre_load_ratio_{t}"] = v
+    section.figures.append(
+        Figure(
+            "bump_tyre_forces",
+            time_plots.tyre_forces(bump_runs),
+            "Dynamic tyre forces of the four wheels over the left-side bump; peak |F_t| "
+            + "; ".join(parts)
+            + ". Lowest dynamic load ratio (−1 would lift a wheel): "
+            + ", ".join(f"{t} {v:.3f}" for t, v in lowest.items())
+            + ".",
+        )
+    )
+    return section
+
+
 def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     import numpy as np
 
@@ -317,6 +478,13 @@ def reproduce(options: Options) -> Report:
     builders = [
         _named("parameters", lambda: _parameters_section(vehicles)),
         _named("modes", lambda: _modal_section(vehicles, options)),
+        _named("manoeuvres", lambda: _manoeuvre_section(vehicles, options)),
+        *(
+            [_named("pressure", lambda: _pressure_section(vehicles, options))]
+            if "kds" in vehicles
+            else []
+        ),
+        _named("warp_bump", lambda: _warp_bump_section(vehicles, options)),
         _named("road", lambda: _road_psd_section(vehicles, options)),
         _named("ride", lambda: _ride_section(vehicles, options)),
     ]
