@@ -6,6 +6,7 @@ pub mod integrate;
 pub mod linear;
 pub mod model;
 pub mod params;
+pub mod signal;
 
 #[cfg(feature = "python")]
 mod python;
