@@ -18,6 +18,8 @@ from kds.errors import (
 )
 from kds.parameters import PARAMETERS
 from kds.vehicle import SUSPENSIONS, LinearModel, Vehicle
+from kds import scenarios, simulation  # noqa: E402  (after Vehicle: they use it)
+from kds.simulation import SimResult
 
 __all__ = [
     "__version__",
@@ -30,4 +32,7 @@ __all__ = [
     "InvalidInputError",
     "IntegrationError",
     "ConvergenceError",
+    "scenarios",
+    "simulation",
+    "SimResult",
 ]

@@ -298,6 +298,18 @@ class Vehicle:
             _as_vector(u_rate if u_rate is not None else zeros),
         )
 
+    def simulate(self, scenario: Any, t_end: float | None = None, dt: float | None = None,
+                 method: str = "rk4", model: str = "nonlinear", sample_dt: float | None = None,
+                 **options: Any) -> Any:
+        """Simulate this vehicle under ``scenario``; see :func:`kds.simulation.simulate`.
+
+        Returns a :class:`kds.simulation.SimResult` (``result["roll"]``, ``result.to_frame()``).
+        """
+        from kds.simulation import simulate
+
+        return simulate(self, scenario, t_end=t_end, dt=dt, method=method, model=model,
+                        sample_dt=sample_dt, **options)
+
     def hydraulic_constants(self) -> dict[str, float]:
         """Derived hydraulic constants: piston areas, line inertance and resistance, gas volume
         V_g0 and accumulator compliance C_a, leakage conductance (SI)."""

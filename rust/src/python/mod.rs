@@ -11,6 +11,8 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+mod simulate;
+
 /// Raise `err` as the matching `kds.errors` exception.
 pub(crate) fn to_pyerr(err: KdsError) -> PyErr {
     Python::attach(|py| match build_exception(py, &err) {
@@ -294,6 +296,7 @@ fn parameter_specs(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
 fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
     m.add_function(wrap_pyfunction!(parameter_specs, m)?)?;
+    simulate::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
