@@ -277,3 +277,23 @@ def test_linear_runs_superpose(a, b):
                                   method="exact", model="linear")["roll"]
     np.testing.assert_allclose(run(a * m1, b * z2), a * run(m1, 0 * t) + b * run(0 * t, z2),
                                atol=1e-12)
+
+
+def test_time_plots_build_headless(vkds, vcs):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from kds.plots import time as tplots
+
+    short = scenarios.bump(duration=1.5, t_start=0.2, speed_kmh=18.0)
+    runs = simulate_batch([(vcs, short), (vkds, short)])
+    figs = [
+        tplots.lateral_acceleration_inputs(),
+        tplots.roll_comparison(runs, "bump"),
+        tplots.pressure_sweep_roll({40e5: runs[1]}),
+        tplots.warp_response(runs),
+        tplots.bump_inputs(runs[0]),
+        tplots.tyre_forces(runs, ratio=True),
+    ]
+    assert all(len(f.axes) >= 1 for f in figs)
+    assert len(figs[-1].axes) == 4 and len(figs[-1].axes[0].lines) == 2

@@ -1,0 +1,130 @@
+"""Time-domain figures in the layout of the paper's Figs. 6–14.
+
+Each function returns a :class:`matplotlib.figure.Figure` (Agg-safe, never shown). Results
+come from :func:`kds.simulation.simulate` / :func:`~kds.simulation.pressure_sweep`; angles are
+plotted in degrees, deflections in mm, forces in kN.
+
+- Fig. 6: :func:`lateral_acceleration_inputs` (fishhook and slalom a_y);
+- Figs. 7–8: :func:`roll_comparison` (roll angle and rate, VCS vs VKDS) per manoeuvre;
+- Figs. 9–10: :func:`pressure_sweep_roll` (roll at P_0 = 20/30/40 bar);
+- Figs. 11–12: :func:`warp_response` (deflection at A and D, and roll, under warp);
+- Figs. 13–14: :func:`bump_inputs` and :func:`tyre_forces` (the four dynamic tyre forces).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from kds.scenarios import G, Scenario
+from kds.simulation import SimResult
+
+__all__ = [
+    "lateral_acceleration_inputs",
+    "roll_comparison",
+    "pressure_sweep_roll",
+    "warp_response",
+    "bump_inputs",
+    "tyre_forces",
+]
+
+_LABEL = {"kds": "VKDS", "conventional": "VCS"}
+_STYLE = {"conventional": dict(color="tab:blue", ls="--"), "kds": dict(color="tab:red", ls="-")}
+
+
+def _label(r: SimResult) -> str:
+    return _LABEL.get(r.vehicle.suspension, r.vehicle.suspension)
+
+
+def lateral_acceleration_inputs(*manoeuvres: Scenario, t_end: float | None = None) -> Figure:
+    """Fig. 6: the equivalent lateral accelerations (in g) of the given manoeuvres
+    (default: the fishhook and the slalom of MODEL.md §6), one panel each."""
+    if not manoeuvres:
+        from kds.scenarios import fishhook, slalom
+
+        manoeuvres = (fishhook(), slalom())
+    fig = Figure(figsize=(6.4, 2.6 * len(manoeuvres)), layout="constrained")
+    axes = fig.subplots(len(manoeuvres), 1, squeeze=False)[:, 0]
+    for ax, m, tag in zip(axes, manoeuvres, "abcdefgh"):
+        t = np.linspace(0, t_end or m.duration, 2001)
+        ax.plot(t, m.lateral_acceleration(t) / G, color="k")
+        ax.set(xlabel="time (s)", ylabel="lateral acceleration (g)", title=f"({tag}) {m.name}")
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def roll_comparison(results: list[SimResult] | tuple[SimResult, ...], title: str = "") -> Figure:
+    """Figs. 7–8: roll angle (deg) and roll rate (deg/s) of several runs (VCS vs VKDS)."""
+    fig = Figure(figsize=(6.4, 5.2), layout="constrained")
+    ax_angle, ax_rate = fig.subplots(2, 1, sharex=True)
+    for r in results:
+        style = _STYLE.get(r.vehicle.suspension, {})
+        ax_angle.plot(r.t, np.degrees(r["roll"]), label=_label(r), **style)
+        ax_rate.plot(r.t, np.degrees(r["roll_rate"]), label=_label(r), **style)
+    ax_angle.set(ylabel="roll angle (deg)", title=title or "(a) roll angle")
+    ax_rate.set(xlabel="time (s)", ylabel="roll rate (deg/s)", title="(b) roll rate")
+    for ax in (ax_angle, ax_rate):
+        ax.grid(alpha=0.3)
+        ax.legend()
+    return fig
+
+
+def pressure_sweep_roll(sweep: Mapping[float, SimResult], title: str = "") -> Figure:
+    """Figs. 9–10: the VKDS roll angle (deg) at each oil pressure P_0 (legend in bar)."""
+    fig = Figure(figsize=(6.4, 3.4), layout="constrained")
+    ax = fig.subplots()
+    for (p0, r), ls in zip(sorted(sweep.items()), ("-", "--", "-.", ":") * 4):
+        ax.plot(r.t, np.degrees(r["roll"]), ls=ls, label=f"P_0 = {p0 / 1e5:g} bar")
+    ax.set(xlabel="time (s)", ylabel="roll angle (deg)", title=title or "roll angle vs oil pressure")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def warp_response(results: list[SimResult] | tuple[SimResult, ...]) -> Figure:
+    """Figs. 11–12: suspension deflection at A and D (mm) and roll angle (deg) under warp."""
+    fig = Figure(figsize=(6.4, 7.0), layout="constrained")
+    axes = fig.subplots(3, 1, sharex=True)
+    for r in results:
+        style = _STYLE.get(r.vehicle.suspension, {})
+        axes[0].plot(r.t, 1e3 * r["deflection_A"], label=_label(r), **style)
+        axes[1].plot(r.t, 1e3 * r["deflection_D"], label=_label(r), **style)
+        axes[2].plot(r.t, np.degrees(r["roll"]), label=_label(r), **style)
+    axes[0].set(ylabel="deflection A (mm)", title="(a) suspension deflection, front left")
+    axes[1].set(ylabel="deflection D (mm)", title="(b) suspension deflection, rear right")
+    axes[2].set(xlabel="time (s)", ylabel="roll angle (deg)", title="(c) roll angle")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend()
+    return fig
+
+
+def bump_inputs(result: SimResult) -> Figure:
+    """Fig. 13: the road heights under the four wheels (mm) of a run (e.g. the bump)."""
+    fig = Figure(figsize=(6.4, 3.4), layout="constrained")
+    ax = fig.subplots()
+    for s, ls in zip("ABCD", ("-", "--", "-.", ":")):
+        ax.plot(result.t, 1e3 * result[f"z_g_{s}"], ls=ls, label=f"wheel {s}")
+    ax.set(xlabel="time (s)", ylabel="road height (mm)", title="road inputs")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def tyre_forces(results: list[SimResult] | tuple[SimResult, ...], ratio: bool = False) -> Figure:
+    """Fig. 14: the dynamic tyre forces F_ti = k_t (z_gi − z_i) of the four wheels (kN), or
+    with ``ratio=True`` their ratio to the static wheel load."""
+    fig = Figure(figsize=(8.0, 5.6), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True).ravel()
+    for ax, s, tag in zip(axes, "ABCD", "abcd"):
+        for r in results:
+            style = _STYLE.get(r.vehicle.suspension, {})
+            y = r[f"tyre_load_ratio_{s}"] if ratio else 1e-3 * r[f"tyre_force_{s}"]
+            ax.plot(r.t, y, label=_label(r), **style)
+        ax.set(title=f"({tag}) wheel {s}", xlabel="time (s)",
+               ylabel="F_t / static load" if ratio else "dynamic tyre force (kN)")
+        ax.grid(alpha=0.3)
+        ax.legend()
+    return fig
