@@ -36,6 +36,28 @@ def _spectrum(args: argparse.Namespace) -> int:
     return 0
 
 
+def _simulate(args: argparse.Namespace) -> int:
+    from kds import scenarios
+    from kds.simulation import simulate_batch
+
+    scenario = getattr(scenarios, args.scenario)()
+    vehicles = _vehicles(args)
+    results = simulate_batch([(v, scenario) for v in vehicles], t_end=args.t_end, dt=args.dt,
+                             method=args.method, model=args.model)
+    for vehicle, r in zip(vehicles, results):
+        roll = np.degrees(np.max(np.abs(r["roll"])))
+        print(f"{vehicle.suspension}: {scenario.name} to {r.t[-1]:g} s, {r.stats['steps']} steps; "
+              f"peak |roll| {roll:.3f} deg, peak |roll rate| "
+              f"{np.degrees(np.max(np.abs(r['roll_rate']))):.3f} deg/s")
+        for message in r.warnings:
+            print(f"  warning: {message}")
+        if args.csv:
+            path = args.csv if len(results) == 1 else args.csv.replace(".csv", f"_{vehicle.suspension}.csv")
+            r.to_frame().to_csv(path)
+            print(f"  wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="kds", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
@@ -43,6 +65,16 @@ def build_parser() -> argparse.ArgumentParser:
     spectrum.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     spectrum.add_argument("--toml", help="vehicle file (default: the paper preset)")
     spectrum.set_defaults(run=_spectrum)
+    sim = sub.add_parser("simulate", help="time-domain run of a MODEL.md scenario (peak roll; CSV)")
+    sim.add_argument("scenario", choices=("fishhook", "slalom", "warp", "bump"))
+    sim.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
+    sim.add_argument("--toml", help="vehicle file (default: the paper preset)")
+    sim.add_argument("--method", choices=("rk4", "adaptive", "exact"), default="rk4")
+    sim.add_argument("--model", choices=("nonlinear", "linear"), default="nonlinear")
+    sim.add_argument("--t-end", type=float, default=None, help="end time (s)")
+    sim.add_argument("--dt", type=float, default=None, help="step (s)")
+    sim.add_argument("--csv", help="write every channel to this CSV file")
+    sim.set_defaults(run=_simulate)
     return parser
 
 
