@@ -16,11 +16,10 @@ import argparse
 import os
 import time
 
-import numpy as np
-from scipy.integrate import solve_ivp
-
 import kds
+import numpy as np
 from kds import scenarios
+from scipy.integrate import solve_ivp
 
 # Floating-point operations of one VKDS right-hand side, counted from rust/src/model.rs:
 # compressions 2 × 4 × 5, station forces 4 × 3, half-bars 4 × 5, cylinders 2 × 22 (force,

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import warnings
 
+import kds
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-
-import kds
 from kds import scenarios
 from kds.simulation import SimulationWarning, pressure_sweep, simulate_batch
 

@@ -29,7 +29,7 @@ from kds.errors import InvalidInputError
 if TYPE_CHECKING:
     from kds.vehicle import Vehicle
 
-__all__ = ["Scenario", "fishhook", "slalom", "warp", "bump", "from_series", "G"]
+__all__ = ["G", "Scenario", "bump", "fishhook", "from_series", "slalom", "warp"]
 
 #: Standard gravity (m/s²).
 G = 9.80665
@@ -79,7 +79,7 @@ class Scenario:
 
 def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> np.ndarray:
     """A uniform grid on [0, t_end] with the given break points added (kinks stay kinks)."""
-    n = int(math.ceil(t_end / dt - 1e-9))
+    n = math.ceil(t_end / dt - 1e-9)
     t = np.arange(n + 1) * dt
     t[-1] = max(t[-1], t_end)
     extra = [b for b in breaks if 0 < b < t[-1]]
@@ -136,8 +136,8 @@ def fishhook(
         t = np.array(sorted({*[b for b in breaks if b < t_end], t_end}))
         return t, _moment_inputs(t, lateral(t), vehicle)
 
-    params = dict(amplitude=amplitude, t_start=t_start, t_peak=t_peak, t_hold=t_hold,
-                  t_reverse=t_reverse, t_release=t_release, t_zero=t_zero, duration=duration)
+    params = {"amplitude": amplitude, "t_start": t_start, "t_peak": t_peak, "t_hold": t_hold,
+                  "t_reverse": t_reverse, "t_release": t_release, "t_zero": t_zero, "duration": duration}
     return Scenario("fishhook", duration, params, build, lateral)
 
 
@@ -178,8 +178,8 @@ def slalom(
         t = _grid(t_end, sample_dt, (t_start, t_stop))
         return t, _moment_inputs(t, lateral(t), vehicle)
 
-    params = dict(amplitude=amplitude, frequency=frequency, cycles=cycles, t_start=t_start,
-                  duration=duration)
+    params = {"amplitude": amplitude, "frequency": frequency, "cycles": cycles, "t_start": t_start,
+                  "duration": duration}
     return Scenario("slalom", duration, params, build, lateral)
 
 
@@ -200,8 +200,8 @@ def warp(
         u[:, :4] = amplitude * np.sin(2 * np.pi * frequency * t)[:, None] * signs
         return t, u
 
-    return Scenario("warp", duration, dict(amplitude=amplitude, frequency=frequency,
-                                           duration=duration), build)
+    return Scenario("warp", duration, {"amplitude": amplitude, "frequency": frequency,
+                                           "duration": duration}, build)
 
 
 def bump(
@@ -256,8 +256,8 @@ def bump(
             u[:, i] = profile(t, starts[0] if i < 2 else starts[1])
         return t, u
 
-    params = dict(height=height, length=length, speed_kmh=speed_kmh, t_start=t_start,
-                  side=side, duration=duration)
+    params = {"height": height, "length": length, "speed_kmh": speed_kmh, "t_start": t_start,
+                  "side": side, "duration": duration}
     return Scenario("bump", duration, params, build)
 
 
@@ -350,4 +350,4 @@ def from_series(
         return t.copy(), u
 
     lateral = (lambda s: np.interp(s, t, a_y)) if a_y is not None else None
-    return Scenario(name, t_last, dict(samples=t.size, t_last=t_last), build, lateral)
+    return Scenario(name, t_last, {"samples": t.size, "t_last": t_last}, build, lateral)

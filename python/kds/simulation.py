@@ -70,11 +70,11 @@ if TYPE_CHECKING:
 __all__ = [
     "SimResult",
     "SimulationWarning",
-    "simulate",
-    "simulate_batch",
+    "default_dt",
     "pressure_sweep",
     "rk4_stability_limit",
-    "default_dt",
+    "simulate",
+    "simulate_batch",
 ]
 
 METHODS = ("rk4", "adaptive", "exact")

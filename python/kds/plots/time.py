@@ -22,16 +22,16 @@ from kds.scenarios import G, Scenario
 from kds.simulation import SimResult
 
 __all__ = [
-    "lateral_acceleration_inputs",
-    "roll_comparison",
-    "pressure_sweep_roll",
-    "warp_response",
     "bump_inputs",
+    "lateral_acceleration_inputs",
+    "pressure_sweep_roll",
+    "roll_comparison",
     "tyre_forces",
+    "warp_response",
 ]
 
 _LABEL = {"kds": "VKDS", "conventional": "VCS"}
-_STYLE = {"conventional": dict(color="tab:blue", ls="--"), "kds": dict(color="tab:red", ls="-")}
+_STYLE = {"conventional": {"color": "tab:blue", "ls": "--"}, "kds": {"color": "tab:red", "ls": "-"}}
 
 
 def _label(r: SimResult) -> str:
