@@ -156,19 +156,27 @@ class SimResult:
         self.stability: dict[str, float] | None = raw["stability"]
         self.warnings: list[str] = [msg for _, msg in raw["warnings"]]
         self.warning_times: list[float] = [t for t, _ in raw["warnings"]]
-        self._channels = _derive(vehicle, self.states, self.derivatives, self.inputs)
-        energy = raw.get("energy")
-        if energy is not None:
-            stored = np.asarray(energy["stored"])
-            self._channels["energy_stored"] = stored
-            for key in ("work_input", "work_dissipated", "work_compressibility"):
-                self._channels[key] = np.asarray(energy[key])
-            self._channels["energy_residual"] = (
-                stored - stored[0] - self._channels["work_input"]
-                + self._channels["work_dissipated"] + self._channels["work_compressibility"]
-            )
-        for array in self._channels.values():
-            array.setflags(write=False)
+        self._energy = raw.get("energy")
+        self._derived: dict[str, np.ndarray] | None = None
+
+    @property
+    def _channels(self) -> dict[str, np.ndarray]:
+        # Derived on first use (vectorized over the samples), then cached read-only.
+        if self._derived is None:
+            ch = _derive(self.vehicle, self.states, self.derivatives, self.inputs)
+            if self._energy is not None:
+                stored = np.asarray(self._energy["stored"])
+                ch["energy_stored"] = stored
+                for key in ("work_input", "work_dissipated", "work_compressibility"):
+                    ch[key] = np.asarray(self._energy[key])
+                ch["energy_residual"] = (
+                    stored - stored[0] - ch["work_input"]
+                    + ch["work_dissipated"] + ch["work_compressibility"]
+                )
+            for array in ch.values():
+                array.setflags(write=False)
+            self._derived = ch
+        return self._derived
 
     @property
     def channels(self) -> list[str]:
