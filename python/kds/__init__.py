@@ -8,6 +8,7 @@ vehicles, scenarios, results, plots and the command line.
 (32, 32)
 """
 
+from kds import scenarios, simulation  # noqa: E402  (after Vehicle: they use it)
 from kds._core import __version__
 from kds.errors import (
     ConvergenceError,
@@ -17,6 +18,7 @@ from kds.errors import (
     KdsError,
 )
 from kds.parameters import PARAMETERS
+from kds.simulation import SimResult
 from kds.vehicle import SUSPENSIONS, LinearModel, Vehicle
 
 __all__ = [
@@ -30,4 +32,7 @@ __all__ = [
     "InvalidInputError",
     "IntegrationError",
     "ConvergenceError",
+    "scenarios",
+    "simulation",
+    "SimResult",
 ]

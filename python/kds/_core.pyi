@@ -22,6 +22,9 @@ __all__ = [
     "ride_output_psd",
     "ride_monte_carlo",
     "ride_slowest_decay_time",
+    "simulate_one",
+    "simulate_batch",
+    "rk4_limit",
 ]
 
 __version__: str
@@ -116,3 +119,32 @@ def ride_monte_carlo(
     coherence: _Coherence = None,
 ) -> Any: ...
 def ride_slowest_decay_time(model: Model) -> float: ...
+def simulate_one(
+    model: Model,
+    times: _F64,
+    values: npt.NDArray[np.float64],
+    *,
+    method: str,
+    dynamics: str,
+    t_end: float,
+    dt: float | None,
+    sample_dt: float,
+    rtol: float,
+    atol: _F64 | None,
+    max_steps: int,
+    energy: bool,
+    x0: _F64 | None,
+) -> dict[str, Any]: ...
+def simulate_batch(
+    jobs: list[Any],
+    *,
+    method: str,
+    dynamics: str,
+    dt: float | None,
+    sample_dt: float,
+    rtol: float,
+    atol: _F64 | None,
+    max_steps: int,
+    energy: bool,
+) -> list[dict[str, Any]]: ...
+def rk4_limit(model: Model) -> dict[str, float]: ...

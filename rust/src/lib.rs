@@ -9,6 +9,7 @@ pub mod model;
 pub mod params;
 pub mod ride;
 pub mod road;
+pub mod signal;
 
 #[cfg(feature = "python")]
 mod python;

@@ -13,6 +13,7 @@ use pyo3::types::PyDict;
 
 mod modal;
 mod ride;
+mod simulate;
 
 /// Raise `err` as the matching `kds.errors` exception.
 pub(crate) fn to_pyerr(err: KdsError) -> PyErr {
@@ -299,6 +300,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(parameter_specs, m)?)?;
     modal::register(m)?;
     ride::register(m)?;
+    simulate::register(m)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
