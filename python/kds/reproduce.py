@@ -8,11 +8,13 @@ from __future__ import annotations
 
 import html
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 from kds.parameters import PARAMETERS
 from kds.report import Figure, Report, Section, Table, run_report
+from kds.simulation import SimulationWarning
 from kds.vehicle import Vehicle
 
 __all__ = ["Options", "reproduce", "ASSUMPTIONS"]
@@ -290,11 +292,16 @@ def _pressure_section(vehicles: dict[str, Vehicle], options: Options) -> Section
         for label, value in peaks.items():
             section.numbers[f"{name}_peak_roll_deg_{label.replace(' ', '')}"] = value
         text = ", ".join(f"{label}: {value:.3f}°" for label, value in peaks.items())
+        caveats = [
+            f"at {p / 1e5:g} bar {message}" for p, r in sweep.items() for message in r.warnings
+        ]
+        section.numbers[f"{name}_precharge_warnings"] = float(len(caveats))
+        caption = f"{name.capitalize()}: VKDS roll angle at three oil pressures; peak roll {text}."
+        if caveats:
+            caption += " Caveat (MODEL.md §3): " + "; ".join(caveats) + "."
         section.figures.append(
             Figure(
-                f"pressure_sweep_{name}",
-                time_plots.pressure_sweep_roll(sweep, title=name),
-                f"{name.capitalize()}: VKDS roll angle at three oil pressures; peak roll {text}.",
+                f"pressure_sweep_{name}", time_plots.pressure_sweep_roll(sweep, title=name), caption
             )
         )
     return section
@@ -413,7 +420,7 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     from kds import ride
     from kds.plots import ride as ride_plots
 
-    seeds = 8 if options.quick else 64
+    seeds = 8 if options.quick else 200
     section = Section(
         "ride",
         "Ride comfort against speed (the paper's Fig. 16)",
@@ -472,7 +479,8 @@ def _named(name: str, build):
 def reproduce(options: Options) -> Report:
     """Run the whole analysis and write the report; see :func:`kds.report.run_report`."""
     if options.jobs is not None:
-        # Read by the Rust thread pool when it first starts; set before any parallel call.
+        # Read by the Rust thread pool when it first starts: effective from the CLI, where
+        # nothing parallel has run yet in the process.
         os.environ["RAYON_NUM_THREADS"] = str(options.jobs)
     vehicles = options.vehicles()
     builders = [
@@ -488,10 +496,13 @@ def reproduce(options: Options) -> Report:
         _named("road", lambda: _road_psd_section(vehicles, options)),
         _named("ride", lambda: _ride_section(vehicles, options)),
     ]
-    return run_report(
-        "kds: modal and dynamic analysis of a vehicle with kinetic dynamic suspension",
-        builders,
-        options.out_dir,
-        preamble_html=_preamble(options, vehicles),
-        progress=options.progress,
-    )
+    with warnings.catch_warnings():
+        # Simulation warnings (an accumulator below its precharge) are quoted in the captions.
+        warnings.simplefilter("ignore", SimulationWarning)
+        return run_report(
+            "kds: modal and dynamic analysis of a vehicle with kinetic dynamic suspension",
+            builders,
+            options.out_dir,
+            preamble_html=_preamble(options, vehicles),
+            progress=options.progress,
+        )
