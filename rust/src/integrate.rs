@@ -524,6 +524,26 @@ fn whole_multiple(span: f64, unit: f64, what: &str, of: &str) -> Result<usize> {
     Ok(n as usize)
 }
 
+/// Steps to t_end and steps per output sample of a fixed-step run, refused up front when the
+/// run would exceed `max_steps`.
+fn fixed_step_grid(
+    t_end: f64,
+    dt: f64,
+    sample_dt: f64,
+    max_steps: usize,
+) -> Result<(usize, usize)> {
+    let steps = whole_multiple(t_end, dt, "t_end", "dt")?;
+    let stride = whole_multiple(sample_dt, dt, "sample_dt", "dt")?;
+    if steps > max_steps {
+        return Err(integration_error(
+            0.0,
+            dt,
+            format!("{steps} steps needed, more than max_steps = {max_steps}"),
+        ));
+    }
+    Ok((steps, stride))
+}
+
 fn positive(value: f64, what: &str) -> Result<f64> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
@@ -703,15 +723,7 @@ fn rk4_run<S: System>(
     max_steps: usize,
     precharge: f64,
 ) -> Result<Trajectory> {
-    let steps = whole_multiple(t_end, dt, "t_end", "dt")?;
-    let stride = whole_multiple(sample_dt, dt, "sample_dt", "dt")?;
-    if steps > max_steps {
-        return Err(integration_error(
-            0.0,
-            dt,
-            format!("{steps} steps needed, more than max_steps = {max_steps}"),
-        ));
-    }
+    let (steps, stride) = fixed_step_grid(t_end, dt, sample_dt, max_steps)?;
     let n = sys.n();
     let mut rec = Recorder::new(sys.n_model(), steps / stride + 2, false, precharge);
     rec.track_energy = n > sys.n_model();
@@ -1028,15 +1040,7 @@ fn exact_run(
     sample_dt: f64,
     max_steps: usize,
 ) -> Result<Trajectory> {
-    let steps = whole_multiple(t_end, dt, "t_end", "dt")?;
-    let stride = whole_multiple(sample_dt, dt, "sample_dt", "dt")?;
-    if steps > max_steps {
-        return Err(integration_error(
-            0.0,
-            dt,
-            format!("{steps} steps needed, more than max_steps = {max_steps}"),
-        ));
-    }
+    let (steps, stride) = fixed_step_grid(t_end, dt, sample_dt, max_steps)?;
     let (a, b) = model.linearize();
     let disc = Discretized::new(&a, &b, dt, Hold::FirstOrder)?;
     let sys = Linear::new(model);

@@ -347,14 +347,7 @@ impl ModalSystem {
             .collect();
         for i in 1..n - 1 {
             for j in 0..n - 1 {
-                let v = grid[i][j];
-                let minimum = (-1i64..=1).all(|di| {
-                    (-1i64..=1).all(|dj| {
-                        let jj = (j as i64 + dj).unsigned_abs() as usize;
-                        (di == 0 && dj == 0) || v <= grid[(i as i64 + di) as usize][jj]
-                    })
-                });
-                if !minimum {
+                if !is_grid_minimum(&grid, i, j) {
                     continue;
                 }
                 let mut z = self.grid_point(i, j, n, r);
@@ -1039,13 +1032,7 @@ impl ModalSystem {
                 // Row j = 0 is the real axis: its neighbour below is the mirror of the one above
                 // (log|det| is symmetric under s → s̄), so real roots get seeds too.
                 for j in 0..n - 1 {
-                    let v = grid[i][j];
-                    let minimum = (-1i64..=1).all(|di| {
-                        (-1i64..=1).all(|dj| {
-                            let jj = (j as i64 + dj).unsigned_abs() as usize;
-                            (di == 0 && dj == 0) || v <= grid[(i as i64 + di) as usize][jj]
-                        })
-                    });
+                    let minimum = is_grid_minimum(&grid, i, j);
                     if minimum {
                         let known = all(&upper);
                         let seed = self.grid_point(i, j, n, r_hi);
@@ -1181,6 +1168,18 @@ pub fn lumped_poles(model: &Model) -> Vec<C64> {
     let mid = C64::new(-r / (2.0 * l), 0.0);
     let one = [C64::new(-r / l, 0.0), mid + disc / 2.0, mid - disc / 2.0];
     one.iter().chain(one.iter()).copied().collect()
+}
+
+/// Whether grid[i][j] is no larger than its eight neighbours. Column j = 0 is the real axis:
+/// its neighbour below is the mirror of the one above (log|det| is symmetric under s → s̄).
+fn is_grid_minimum(grid: &[Vec<f64>], i: usize, j: usize) -> bool {
+    let v = grid[i][j];
+    (-1i64..=1).all(|di| {
+        (-1i64..=1).all(|dj| {
+            let jj = (j as i64 + dj).unsigned_abs() as usize;
+            (di == 0 && dj == 0) || v <= grid[(i as i64 + di) as usize][jj]
+        })
+    })
 }
 
 #[cfg(test)]

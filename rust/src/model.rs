@@ -154,17 +154,21 @@ pub struct Model {
     /// VKDS half-bar torsional stiffness per station.
     pub half_bar_stiffness: [f64; 4],
     pub hydraulics: Hydraulics,
-    inverse_mass: Vec<f64>,
+    /// 1/m of each coordinate (entries past n_q unused); a fixed array keeps the RHS tight.
+    inverse_mass: [f64; 11],
 }
 
 impl Model {
     pub fn new(suspension: Suspension, params: Params) -> Result<Self> {
         params.validate(suspension)?;
         let p = &params;
-        let inverse_mass = Self::mass_diagonal(suspension, p)
-            .iter()
-            .map(|m| 1.0 / m)
-            .collect();
+        let mut inverse_mass = [0.0; 11];
+        for (inv, m) in inverse_mass
+            .iter_mut()
+            .zip(Self::mass_diagonal(suspension, p))
+        {
+            *inv = 1.0 / m;
+        }
         Ok(Model {
             suspension,
             station_x: [p.a, p.a, -p.b, -p.b],
@@ -385,19 +389,21 @@ impl Model {
                 * (-hy.area_bottom * stroke_rate - hs[Q_FT + bottom] + leak);
         }
         let inv_n = 1.0 / hy.polytropic_index;
+        let gas_scale = hy.polytropic_index / hy.gas_volume;
+        let inv_inertance = 1.0 / hy.inertance;
         for acc in 0..2 {
             let p_a = hs[P_A1 + acc];
             // Circuit 1 (acc 0) collects the top chambers ft, rt; circuit 2 the bottom ones.
             let inflow = hs[Q_FT + acc] + hs[Q_FT + 2 + acc];
-            let stiffness =
-                hy.polytropic_index * p_a * (p_a / hy.mean_pressure).powf(inv_n) / hy.gas_volume;
-            dh[P_A1 + acc] = stiffness * inflow;
+            // n P_a / V_g with V_g = V_g0 (P_0/P_a)^(1/n); exp∘ln is cheaper than powf here.
+            let volume_ratio = ((p_a / hy.mean_pressure).ln() * inv_n).exp();
+            dh[P_A1 + acc] = gas_scale * p_a * volume_ratio * inflow;
         }
         for j in 0..N_CHAMBERS {
             let flow = hs[Q_FT + j];
             let drop = hs[P_FT + j] - hs[P_A1 + j % 2];
             dh[Q_FT + j] = (drop - hy.resistance * flow - hy.quadratic_loss * flow * flow.abs())
-                / hy.inertance;
+                * inv_inertance;
         }
     }
 
@@ -405,7 +411,7 @@ impl Model {
     pub fn energy(&self, x: &[f64], u: &[f64]) -> Energy {
         let nq = self.n_q();
         let (q, v) = (&x[..nq], &x[nq..2 * nq]);
-        let mass: Vec<f64> = self.inverse_mass.iter().map(|m| 1.0 / m).collect();
+        let mass: Vec<f64> = self.inverse_mass[..nq].iter().map(|m| 1.0 / m).collect();
         let delta = self.compressions(q);
         let mut e = Energy {
             kinetic: 0.5 * (0..nq).map(|j| mass[j] * v[j] * v[j]).sum::<f64>(),
@@ -518,7 +524,7 @@ impl Model {
     pub fn mass_matrix(&self) -> DMatrix<f64> {
         DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
             self.n_q(),
-            self.inverse_mass.iter().map(|m| 1.0 / m),
+            self.inverse_mass[..self.n_q()].iter().map(|m| 1.0 / m),
         ))
     }
 
@@ -610,7 +616,8 @@ impl Model {
         let (nq, nx) = (self.n_q(), self.n_states());
         let mut a = DMatrix::zeros(nx, nx);
         let mut b = DMatrix::zeros(nx, N_INPUTS);
-        let inv_m = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(self.inverse_mass.clone()));
+        let inv_m =
+            DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.inverse_mass[..nq]));
         a.view_mut((0, nq), (nq, nq)).fill_with_identity();
         a.view_mut((nq, 0), (nq, nq))
             .copy_from(&(-&inv_m * self.stiffness_matrix()));
