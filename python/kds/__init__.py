@@ -8,7 +8,7 @@ vehicles, scenarios, results, plots and the command line.
 (32, 32)
 """
 
-from kds import scenarios, simulation  # noqa: E402  (after Vehicle: they use it)
+from kds import scenarios, simulation
 from kds._core import __version__
 from kds.errors import (
     ConvergenceError,
