@@ -291,7 +291,9 @@ impl System for Nonlinear<'_> {
     #[inline(always)]
     fn healthy(&self, x: &[f64]) -> bool {
         let x = &x[..self.n_model];
-        if !x.iter().all(|v| v.is_finite()) {
+        // NaN and ±Inf propagate through a sum (physical states cannot overflow it): one
+        // reduction instead of a branch per entry on the hot path.
+        if !x.iter().sum::<f64>().is_finite() {
             return false;
         }
         if self.model.is_kds() {

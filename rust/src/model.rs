@@ -311,8 +311,8 @@ impl Model {
     /// Half-bar torques τ_i = K_h,i (δ_i / l_1 − β_i) (VKDS).
     #[inline(always)]
     pub fn half_bar_torques(&self, q: &[f64], delta: &[f64; 4]) -> [f64; 4] {
-        let l_1 = self.params.l_1;
-        std::array::from_fn(|i| self.half_bar_stiffness[i] * (delta[i] / l_1 - q[BETA + i]))
+        let inv_l_1 = 1.0 / self.params.l_1;
+        std::array::from_fn(|i| self.half_bar_stiffness[i] * (delta[i] * inv_l_1 - q[BETA + i]))
     }
 
     /// Net cylinder force (P_t − P_0) A_t − (P_b − P_0) A_b of axle 0/1 from absolute pressures.
@@ -346,9 +346,10 @@ impl Model {
             }
             Suspension::Kds => {
                 let tau = self.half_bar_torques(q, &delta);
-                let l_1 = self.params.l_1;
+                // Multiply by 1/l_1: one division per call instead of four on the hot path.
+                let inv_l_1 = 1.0 / self.params.l_1;
                 for i in 0..4 {
-                    station[i] += tau[i] / l_1;
+                    station[i] += tau[i] * inv_l_1;
                     force[BETA + i] += tau[i];
                 }
                 self.hydraulic_rhs(x, &mut force, &mut dx[2 * nq..]);
