@@ -392,6 +392,12 @@ def lumped_poles(vehicle: Vehicle) -> np.ndarray:
     return np.asarray(_core.modal_lumped_poles(vehicle.core))
 
 
+def _both_members(upper: Sequence[complex]) -> np.ndarray:
+    """Roots of upper-half-plane modes with the conjugate of each pair added, sorted by |λ|."""
+    roots = list(upper) + [z.conjugate() for z in upper if z.imag > 0]
+    return np.array(sorted(roots, key=abs), dtype=complex)
+
+
 def modes(
     vehicle: Vehicle,
     method: str = "eig",
@@ -436,15 +442,14 @@ def modes(
         found = [Mode._from_core(d) for d in _core.modal_eig(vehicle.core)]
         if band is not None:
             found = [m for m in found if band[0] <= m.frequency_hz <= band[1]]
-        roots = [m.eigenvalue for m in found]
-        roots += [m.eigenvalue.conjugate() for m in found if m.eigenvalue.imag > 0]
+        roots = _both_members([m.eigenvalue for m in found])
         return ModalResult(
             modes=tuple(found),
             method="eig",
             lines=lines,
             band_hz=band,
             suspension=vehicle.suspension,
-            roots=np.array(sorted(roots, key=abs), dtype=complex),
+            roots=roots,
         )
     band = _band(band_hz, (0.0, 30.0))
     if int(grid) < 8:
@@ -521,15 +526,14 @@ def _paper(
                 energy=m.energy,
             )
         )
-    roots = [m.eigenvalue for m in modes_found]
-    roots += [z.conjugate() for z in roots if z.imag > 0]
+    roots = _both_members([m.eigenvalue for m in modes_found])
     return ModalResult(
         modes=tuple(modes_found),
         method="paper",
         lines=lines,
         band_hz=band,
         suspension=vehicle.suspension,
-        roots=np.array(sorted(roots, key=abs), dtype=complex),
+        roots=roots,
         missed=missed,
         info={
             "starts": len(starts),
