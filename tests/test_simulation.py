@@ -44,10 +44,10 @@ def kicked(vehicle: kds.Vehicle) -> np.ndarray:
 def test_rk4_converges_with_order_four(vkds):
     scen = pulse(0.05)
     x0 = kicked(vkds)
-    exact = vkds.simulate(scen, method="exact", model="linear", dt=1e-3, x0=x0)
+    exact = vkds.simulate(scen, method="exact", dynamics="linear", dt=1e-3, x0=x0)
     errors = []
     for dt in (2.5e-5, 1.25e-5, 6.25e-6):
-        r = vkds.simulate(scen, method="rk4", model="linear", dt=dt, sample_dt=1e-3, x0=x0)
+        r = vkds.simulate(scen, method="rk4", dynamics="linear", dt=dt, sample_dt=1e-3, x0=x0)
         errors.append(np.max(np.abs(r["P_ft"] - exact["P_ft"])))
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert np.all(np.abs(orders - 4) < 0.3), (orders, errors)
@@ -60,10 +60,10 @@ def test_adaptive_error_within_tolerance(vkds):
     by how the controller keeps those modes at its tolerance level (~45× on P_ft here).
     """
     scen = pulse(0.2)
-    exact = vkds.simulate(scen, method="exact", model="linear", dt=1e-3)
+    exact = vkds.simulate(scen, method="exact", dynamics="linear", dt=1e-3)
     errs = {}
     for rtol in (1e-5, 1e-8):
-        r = vkds.simulate(scen, method="adaptive", model="linear", rtol=rtol)
+        r = vkds.simulate(scen, method="adaptive", dynamics="linear", rtol=rtol)
         atol = {
             "roll": 1e-2 * rtol,
             "deflection_A": 1e-2 * rtol,
@@ -84,7 +84,7 @@ def test_nonlinear_equals_linear_at_small_amplitude(vkds):
     for g_frac in (0.05, 0.005):
         scen = scenarios.fishhook(amplitude=g_frac * scenarios.G, duration=3.0)
         nl = vkds.simulate(scen)
-        lin = vkds.simulate(scen, method="exact", model="linear")
+        lin = vkds.simulate(scen, method="exact", dynamics="linear")
         rel.append(np.max(np.abs(nl["roll"] - lin["roll"])) / np.max(np.abs(lin["roll"])))
     assert rel[1] < 1e-3
     assert 5 < rel[0] / rel[1] < 20, rel
@@ -223,7 +223,7 @@ def test_accumulator_below_precharge_is_warned(vkds):
 
 
 def test_exact_needs_the_linear_model(vkds):
-    with pytest.raises(kds.InvalidInputError, match="model='linear'"):
+    with pytest.raises(kds.InvalidInputError, match="dynamics=.linear."):
         vkds.simulate(scenarios.fishhook(), method="exact")
     with pytest.raises(kds.InvalidInputError, match="method"):
         vkds.simulate(scenarios.fishhook(), method="euler")
@@ -293,7 +293,7 @@ def test_linear_runs_superpose(a, b):
 
     def run(m, z):
         scenario = scenarios.from_series(t, roll_moment=m, road={"B": z})
-        return v.simulate(scenario, method="exact", model="linear")["roll"]
+        return v.simulate(scenario, method="exact", dynamics="linear")["roll"]
 
     np.testing.assert_allclose(
         run(a * m1, b * z2), a * run(m1, 0 * t) + b * run(0 * t, z2), atol=1e-12

@@ -179,7 +179,7 @@ def test_bad_values_raise_value_errors_naming_key_and_value(name, value, words):
 
 
 def test_unknown_parameter_and_suspension():
-    with pytest.raises(kds.InvalidParameterError, match="unknown parameter 'I_xx'"):
+    with pytest.raises(kds.InvalidParameterError, match="I_xx is not a parameter"):
         kds.Vehicle.paper().replace(I_xx=1.0)
     with pytest.raises(kds.InvalidParameterError, match="suspension"):
         kds.Vehicle.paper("hydropneumatic")

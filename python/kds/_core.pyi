@@ -5,29 +5,11 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = [
-    "Model",
-    "__version__",
-    "parameter_specs",
-    "modal_eig",
-    "modal_log_abs_det",
-    "modal_dlog_det",
-    "modal_search",
-    "modal_lumped_poles",
-    "road_tracks",
-    "sample_tracks",
-    "weighting_response",
-    "weighting_sections",
-    "ride_spectral_rms",
-    "ride_output_psd",
-    "ride_monte_carlo",
-    "ride_slowest_decay_time",
-    "simulate_one",
-    "simulate_batch",
-    "rk4_limit",
-]
+# ---- vehicle model and parameter catalogue (rust/src/python/mod.rs) ---------------------------
 
 __version__: str
+SUSPENSIONS: list[str]
+INPUT_NAMES: list[str]
 
 _F64 = npt.NDArray[np.float64]
 _C128 = npt.NDArray[np.complex128]
@@ -35,6 +17,9 @@ _C128 = npt.NDArray[np.complex128]
 @final
 class Model:
     def __new__(cls, suspension: str, params: dict[str, float]) -> Model: ...
+    def __reduce__(self) -> tuple[type[Model], tuple[str, dict[str, float]]]: ...
+    @property
+    def parameters(self) -> dict[str, float]: ...
     @property
     def suspension(self) -> str: ...
     @property
@@ -52,7 +37,32 @@ class Model:
     def energy(self, x: _F64, u: _F64) -> dict[str, float]: ...
     def power_balance(self, x: _F64, u: _F64, u_rate: _F64) -> dict[str, float]: ...
 
-def parameter_specs() -> list[dict[str, Any]]: ...
+@final
+class ParameterSpec:
+    @property
+    def name(self) -> str: ...
+    @property
+    def unit(self) -> str: ...
+    @property
+    def section(self) -> str: ...
+    @property
+    def used_by(self) -> str: ...
+    @property
+    def bound(self) -> str: ...
+    @property
+    def provenance(self) -> str: ...
+    @property
+    def paper_value(self) -> float: ...
+    @property
+    def description(self) -> str: ...
+    def used_for(self, suspension: str) -> bool: ...
+    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+
+def parameter_specs() -> list[ParameterSpec]: ...
+def parameter_spec(name: str) -> ParameterSpec: ...
+
+# ---- modal analysis (rust/src/python/modal.rs) ------------------------------------------------
+
 def modal_eig(model: Model) -> list[dict[str, Any]]: ...
 def modal_log_abs_det(model: Model, s: _C128, lines: str) -> _F64: ...
 def modal_dlog_det(model: Model, s: _C128, lines: str) -> _C128: ...
@@ -60,6 +70,8 @@ def modal_search(
     model: Model, f_lo: float, f_hi: float, lines: str, grid: int = 48
 ) -> dict[str, Any]: ...
 def modal_lumped_poles(model: Model) -> _C128: ...
+
+# ---- roads and ride comfort (rust/src/python/ride.rs) ----------------------------------------
 
 _Coherence = tuple[_F64, _F64] | None
 
@@ -119,6 +131,9 @@ def ride_monte_carlo(
     coherence: _Coherence = None,
 ) -> Any: ...
 def ride_slowest_decay_time(model: Model) -> float: ...
+
+# ---- time-domain simulation (rust/src/python/simulate.rs) -------------------------------------
+
 def simulate_one(
     model: Model,
     times: _F64,

@@ -126,7 +126,7 @@ def _simulate(args: argparse.Namespace) -> int:
         t_end=args.t_end,
         dt=args.dt,
         method=args.method,
-        model=args.model,
+        dynamics=args.dynamics,
     )
     for vehicle, r in zip(vehicles, results):
         roll = np.degrees(np.max(np.abs(r["roll"])))
@@ -207,7 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     sim.add_argument("--toml", help="vehicle file (default: the paper preset)")
     sim.add_argument("--method", choices=("rk4", "adaptive", "exact"), default="rk4")
-    sim.add_argument("--model", choices=("nonlinear", "linear"), default="nonlinear")
+    sim.add_argument("--dynamics", choices=("nonlinear", "linear"), default="nonlinear")
     sim.add_argument("--t-end", type=float, default=None, help="end time (s)")
     sim.add_argument("--dt", type=float, default=None, help="step (s)")
     sim.add_argument("--csv", help="write every channel to this CSV file")

@@ -4,13 +4,23 @@ Every error of the Rust core arrives as one of these classes, with the core's fi
 attributes, so a caller can catch by kind and still read the culprit::
 
     KdsError
-    ├── InvalidParameterError (also ValueError)  .name .value .reason
+    ├── InvalidParameterError (also ValueError)  .name .value .unit .reason
     ├── InvalidInputError     (also ValueError)  .what .reason
     ├── IntegrationError      (also RuntimeError) .t .dt .reason
     └── ConvergenceError      (also RuntimeError) .region .reason
+
+Errors raised in Python fill the same fields, through the ``of`` constructors, and word their
+messages as the core does: ``"m_s must be > 0, got -1 kg"``, ``"dt: must be finite and > 0 s"``.
 """
 
 from __future__ import annotations
+
+import math
+
+from kds._core import parameter_specs
+
+#: The SI unit of each parameter, for messages.
+_UNITS = {spec.name: spec.unit for spec in parameter_specs()}
 
 __all__ = [
     "KdsError",
@@ -34,19 +44,27 @@ class InvalidParameterError(KdsError, ValueError):
         The parameter (MODEL.md symbol in ASCII, e.g. ``"I_bar"``) or TOML key.
     value : float
         The offending value (NaN when the parameter is missing or not a number).
+    unit : str
+        The parameter's SI unit from the catalogue (``""`` for a key that is not a parameter).
     reason : str
         The rule it broke, e.g. ``"must be > 0"``.
     """
 
     name: str = ""
-    value: float = float("nan")
+    value: float = math.nan
+    unit: str = ""
     reason: str = ""
 
     @classmethod
-    def of(cls, name: str, message: str, value: float = float("nan")) -> InvalidParameterError:
-        """An error about parameter (or key) ``name`` with the full ``message``."""
-        err = cls(message)
-        err.name, err.value, err.reason = name, value, message
+    def of(cls, name: str, reason: str, value: float = math.nan) -> InvalidParameterError:
+        """The error for parameter (or key) ``name``: ``"<name> <reason>, got <value> <unit>"``
+        (the value part only when ``value`` is a number), the unit from the catalogue."""
+        unit = _UNITS.get(name, "")
+        shown = ""
+        if not math.isnan(value):
+            shown = f", got {value:g}" + (f" {unit}" if unit not in ("", "1") else "")
+        err = cls(f"{name} {reason}{shown}")
+        err.name, err.value, err.unit, err.reason = name, float(value), unit, reason
         return err
 
 
@@ -63,6 +81,13 @@ class InvalidInputError(KdsError, ValueError):
 
     what: str = ""
     reason: str = ""
+
+    @classmethod
+    def of(cls, what: str, reason: str) -> InvalidInputError:
+        """The error for ``what`` (an argument, a state, a file and line): ``"<what>: <reason>"``."""
+        err = cls(f"{what}: {reason}")
+        err.what, err.reason = what, reason
+        return err
 
 
 class IntegrationError(KdsError, RuntimeError):

@@ -54,7 +54,7 @@ from kds.errors import InvalidInputError
 if TYPE_CHECKING:
     import pandas as pd
 
-    from kds.vehicle import Vehicle
+    from kds._typing import VehicleLike as Vehicle
 
 __all__ = [
     "Mode",

@@ -4,42 +4,30 @@ Each :class:`ParameterSpec` carries the MODEL.md symbol in ASCII, the SI unit, t
 which vehicle reads it, the admissible range, the preset value and where that value comes from
 ("paper": the paper's parameter list; "identified": not given by the paper, identified so that
 the model reproduces the paper's published natural frequencies and damping ratios).
+
+>>> from kds.parameters import PARAMETERS
+>>> PARAMETERS["m_s"].unit, PARAMETERS["m_s"].paper_value
+('kg', 1558.0)
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from kds import _core
+from kds._core import ParameterSpec, parameter_specs
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["ParameterSpec", "PARAMETERS", "SECTIONS", "used_parameters", "parameter_table"]
 
-
-@dataclass(frozen=True)
-class ParameterSpec:
-    """One vehicle parameter (SI)."""
-
-    name: str
-    unit: str
-    section: str
-    used_by: str  # "both", "conventional" or "kds"
-    bound: str
-    provenance: str  # "paper" or "identified"
-    paper_value: float
-    description: str
-
-    def used_for(self, suspension: str) -> bool:
-        """Whether a vehicle with ``suspension`` reads this parameter."""
-        return self.used_by in ("both", suspension)
-
-
-PARAMETERS: dict[str, ParameterSpec] = {
-    d["name"]: ParameterSpec(**d) for d in _core.parameter_specs()
-}
+PARAMETERS: dict[str, ParameterSpec] = {spec.name: spec for spec in parameter_specs()}
 #: TOML sections in file order, each with its parameter names.
 SECTIONS: dict[str, list[str]] = {}
 for _spec in PARAMETERS.values():
     SECTIONS.setdefault(_spec.section, []).append(_spec.name)
+
+_COLUMNS = ("unit", "section", "used_by", "bound", "provenance", "paper_value", "description")
 
 
 def used_parameters(suspension: str) -> list[str]:
@@ -47,8 +35,9 @@ def used_parameters(suspension: str) -> list[str]:
     return [name for name, spec in PARAMETERS.items() if spec.used_for(suspension)]
 
 
-def parameter_table():
+def parameter_table() -> pd.DataFrame:
     """The catalogue as a pandas DataFrame indexed by parameter name."""
     import pandas as pd
 
-    return pd.DataFrame([vars(s) for s in PARAMETERS.values()]).set_index("name")
+    rows = [{"name": s.name, **{c: getattr(s, c) for c in _COLUMNS}} for s in PARAMETERS.values()]
+    return pd.DataFrame(rows).set_index("name")

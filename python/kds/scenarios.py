@@ -27,7 +27,7 @@ import numpy as np
 from kds.errors import InvalidInputError
 
 if TYPE_CHECKING:
-    from kds.vehicle import Vehicle
+    from kds._typing import VehicleLike as Vehicle
 
 __all__ = ["G", "Scenario", "bump", "fishhook", "from_series", "slalom", "warp"]
 

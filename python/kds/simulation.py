@@ -10,7 +10,7 @@ The integration runs in the Rust core (``kds._core``), the GIL released:
   hydraulic/bar modes).
 - ``method="adaptive"``: Dormand–Prince 5(4), local error ≤ ``atol + rtol |x|`` per state,
   output from its 4th-order dense interpolant.
-- ``method="exact"``: exact discretization of the linear model (``model="linear"`` only),
+- ``method="exact"``: exact discretization of the linear model (``dynamics="linear"`` only),
   first-order hold of the inputs sampled every ``dt`` (exact for the input interpolant when its
   break points lie on that grid).
 
@@ -65,7 +65,7 @@ from kds.scenarios import G, Scenario
 if TYPE_CHECKING:
     import pandas as pd
 
-    from kds.vehicle import Vehicle
+    from kds._typing import VehicleLike as Vehicle
 
 __all__ = [
     "SimResult",
@@ -78,7 +78,7 @@ __all__ = [
 ]
 
 METHODS = ("rk4", "adaptive", "exact")
-MODELS = ("nonlinear", "linear")
+DYNAMICS = ("nonlinear", "linear")
 #: Default output spacing (s).
 SAMPLE_DT = 1e-3
 _STEPS = (1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 2e-5, 1e-5, 5e-6, 2.5e-6, 1e-6)
@@ -136,7 +136,7 @@ class SimResult:
         steps, rejected, rhs_evaluations, dt_min, dt_max.
     stability : dict or None
         The RK4 stability limit checked before a fixed-step run.
-    vehicle, scenario, method, model
+    vehicle, scenario, method, dynamics
         What was run.
     """
 
@@ -145,13 +145,13 @@ class SimResult:
         vehicle: Vehicle,
         scenario: Scenario | None,
         method: str,
-        model: str,
+        dynamics: str,
         raw: dict[str, Any],
     ) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
         self.method = method
-        self.model = model
+        self.dynamics = dynamics
         self.t: np.ndarray = raw["t"]
         self.states: np.ndarray = raw["states"]
         self.derivatives: np.ndarray = raw["derivatives"]
@@ -215,7 +215,7 @@ class SimResult:
     def __repr__(self) -> str:
         what = self.scenario.name if self.scenario is not None else "?"
         return (
-            f"SimResult({self.vehicle.suspension}, {what}, {self.method}/{self.model}, "
+            f"SimResult({self.vehicle.suspension}, {what}, {self.method}/{self.dynamics}, "
             f"{self.t.size} samples to {self.t[-1]:g} s)"
         )
 
@@ -331,17 +331,18 @@ def _resolve(
     t_end: float | None,
     dt: float | None,
     method: str,
-    model: str,
+    dynamics: str,
     sample_dt: float | None,
 ) -> tuple[float, float | None, float]:
     if method not in METHODS:
-        raise InvalidInputError(f"method must be one of {METHODS}, got {method!r}")
-    if model not in MODELS:
-        raise InvalidInputError(f"model must be one of {MODELS}, got {model!r}")
-    if method == "exact" and model != "linear":
-        raise InvalidInputError(
-            "method='exact' discretizes the linear model only: pass model='linear', or use "
-            "method='rk4' or 'adaptive' for the nonlinear model"
+        raise InvalidInputError.of("method", f"must be one of {METHODS}, got {method!r}")
+    if dynamics not in DYNAMICS:
+        raise InvalidInputError.of("dynamics", f"must be one of {DYNAMICS}, got {dynamics!r}")
+    if method == "exact" and dynamics != "linear":
+        raise InvalidInputError.of(
+            "method",
+            "'exact' discretizes the linear model only: pass dynamics='linear', or use "
+            "method='rk4' or 'adaptive' for the nonlinear model",
         )
     if not isinstance(scenario, Scenario):
         raise InvalidInputError(
@@ -380,7 +381,7 @@ def simulate(
     t_end: float | None = None,
     dt: float | None = None,
     method: str = "rk4",
-    model: str = "nonlinear",
+    dynamics: str = "nonlinear",
     sample_dt: float | None = None,
     *,
     rtol: float = 1e-6,
@@ -402,8 +403,9 @@ def simulate(
         Step (s) of ``rk4`` (default: :func:`default_dt`, 1e-4 s for the paper VKDS) and
         ``exact`` (default ``sample_dt``); the first step guess of ``adaptive``.
     method : {"rk4", "adaptive", "exact"}
-    model : {"nonlinear", "linear"}
-        ``exact`` requires ``"linear"``.
+    dynamics : {"nonlinear", "linear"}
+        The equations integrated: MODEL.md's nonlinear model, or its linearization about
+        static equilibrium (``exact`` requires ``"linear"``).
     sample_dt : float, optional
         Output spacing (s), default 1e-3 s (a multiple of ``dt`` for rk4/exact).
     rtol, atol : float or array
@@ -428,14 +430,14 @@ def simulate(
     InvalidInputError
         Bad options or inputs.
     """
-    t_end, dt, sample_dt = _resolve(vehicle, scenario, t_end, dt, method, model, sample_dt)
+    t_end, dt, sample_dt = _resolve(vehicle, scenario, t_end, dt, method, dynamics, sample_dt)
     times, values = scenario.inputs(vehicle, t_end)
     raw = _core.simulate_one(
         vehicle.core,
         times,
         values,
         method=method,
-        dynamics=model,
+        dynamics=dynamics,
         t_end=t_end,
         dt=dt,
         sample_dt=sample_dt,
@@ -445,7 +447,7 @@ def simulate(
         energy=bool(energy),
         x0=None if x0 is None else np.ascontiguousarray(x0, dtype=float).ravel(),
     )
-    return _emit(SimResult(vehicle, scenario, method, model, raw))
+    return _emit(SimResult(vehicle, scenario, method, dynamics, raw))
 
 
 def simulate_batch(
@@ -453,7 +455,7 @@ def simulate_batch(
     t_end: float | None = None,
     dt: float | None = None,
     method: str = "rk4",
-    model: str = "nonlinear",
+    dynamics: str = "nonlinear",
     sample_dt: float | None = None,
     *,
     rtol: float = 1e-6,
@@ -479,7 +481,7 @@ def simulate_batch(
     pairs = list(pairs)
     if not pairs:
         return []
-    resolved = [_resolve(v, s, t_end, dt, method, model, sample_dt) for v, s in pairs]
+    resolved = [_resolve(v, s, t_end, dt, method, dynamics, sample_dt) for v, s in pairs]
     sample = resolved[0][2]
     if any(abs(r[2] - sample) > 1e-12 for r in resolved):
         raise InvalidInputError("simulate_batch: the jobs need one common sample_dt")
@@ -492,7 +494,7 @@ def simulate_batch(
     raws = _core.simulate_batch(
         jobs,
         method=method,
-        dynamics=model,
+        dynamics=dynamics,
         dt=step,
         sample_dt=sample,
         rtol=float(rtol),
@@ -506,7 +508,7 @@ def simulate_batch(
             index, exc = raw
             exc.add_note(f"in simulate_batch job {index} ({vehicle!r}, {scenario})")
             raise exc
-        results.append(_emit(SimResult(vehicle, scenario, method, model, raw)))
+        results.append(_emit(SimResult(vehicle, scenario, method, dynamics, raw)))
     return results
 
 

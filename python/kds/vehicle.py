@@ -6,81 +6,27 @@ import math
 import os
 import tomllib
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from kds import _core
+from kds._validation import vector
 from kds.errors import InvalidInputError, InvalidParameterError
+from kds.linear import LinearModel
+from kds.modal import ModalResult, modes
 from kds.parameters import PARAMETERS, SECTIONS, used_parameters
+from kds.scenarios import Scenario
+from kds.simulation import SimResult, simulate
 
 __all__ = ["Vehicle", "LinearModel", "SUSPENSIONS"]
 
-#: Accepted suspension names: the VKDS and the conventional VCS.
-SUSPENSIONS = ("kds", "conventional")
+_F64 = npt.NDArray[np.float64]
 
-
-@dataclass(frozen=True, eq=False)
-class LinearModel:
-    """The model linearized about static equilibrium: ``ẋ = A (x − x_eq) + B u``.
-
-    ``u = [z_gA, z_gB, z_gC, z_gD, M_x]`` (m, m, m, m, N m). The mechanical matrices are those
-    of ``M q̈ + C q̇ + K q = G p + ...`` with ``p`` the gauge chamber pressures [ft, fb, rt, rb].
-
-    Attributes
-    ----------
-    A, B : ndarray
-        State and input matrices (n × n, n × 5).
-    M, C, K : ndarray
-        Mass, damping and stiffness matrices of the mechanical coordinates (symmetric).
-    G : ndarray
-        Generalized force per unit gauge chamber pressure (n_q × 4; n_q × 0 for the VCS).
-    S : ndarray
-        Chamber volume-reduction rate per unit q̇ (4 × n_q), ``S = −Gᵀ``.
-    H_l : ndarray
-        Cross-piston leakage conductance matrix (4 × 4).
-    x_eq : ndarray
-        The equilibrium state (pressures P_0, all else 0).
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    M: np.ndarray
-    C: np.ndarray
-    K: np.ndarray
-    G: np.ndarray
-    S: np.ndarray
-    H_l: np.ndarray
-    x_eq: np.ndarray
-    state_names: tuple[str, ...]
-    input_names: tuple[str, ...]
-    suspension: str
-    _index: dict[str, int] = field(default_factory=dict, repr=False)
-
-    def __post_init__(self) -> None:
-        for array in (self.A, self.B, self.M, self.C, self.K, self.G, self.S, self.H_l, self.x_eq):
-            array.setflags(write=False)
-        self._index.update({name: i for i, name in enumerate(self.state_names)})
-
-    @property
-    def n_states(self) -> int:
-        return self.A.shape[0]
-
-    def state_index(self, name: str) -> int:
-        """Position of state ``name`` in the state vector."""
-        try:
-            return self._index[name]
-        except KeyError:
-            raise InvalidInputError(
-                f"unknown state {name!r}; states are {', '.join(self.state_names)}"
-            ) from None
-
-    def eigenvalues(self) -> np.ndarray:
-        """Eigenvalues of ``A`` (1/s), sorted by |λ|."""
-        lam = np.linalg.eigvals(self.A)
-        return lam[np.argsort(np.abs(lam), kind="stable")]
+#: Accepted suspension names: the VKDS and the conventional VCS (from the core).
+SUSPENSIONS: tuple[str, ...] = tuple(_core.SUSPENSIONS)
 
 
 class Vehicle:
@@ -101,26 +47,21 @@ class Vehicle:
     __slots__ = ("_suspension", "_params", "_model", "_linear")
 
     def __init__(self, suspension: str = "kds", **params: float) -> None:
-        if suspension not in SUSPENSIONS:
+        if not isinstance(suspension, str) or suspension not in SUSPENSIONS:
             raise InvalidParameterError.of(
-                "suspension", f"suspension must be one of {SUSPENSIONS}, got {suspension!r}"
+                "suspension", f"must be one of {SUSPENSIONS}, got {suspension!r}"
             )
         clean: dict[str, float] = {}
         for name, value in params.items():
             if name not in PARAMETERS:
                 raise InvalidParameterError.of(
-                    name, f"unknown parameter {name!r} (see kds.parameters.PARAMETERS)"
+                    name, "is not a parameter (see kds.parameters.PARAMETERS)"
                 )
-            try:
-                clean[name] = float(value)
-            except (TypeError, ValueError):
-                raise InvalidParameterError.of(
-                    name, f"{name} must be a real number, got {value!r}"
-                ) from None
+            clean[name] = _parameter_value(name, value)
         missing = [n for n in used_parameters(suspension) if n not in clean]
         if missing:
             raise InvalidParameterError.of(
-                missing[0], f"the {suspension} vehicle needs {', '.join(missing)} (missing)"
+                missing[0], f"is missing: the {suspension} vehicle needs {', '.join(missing)}"
             )
         self._suspension = suspension
         self._params = MappingProxyType(clean)
@@ -128,6 +69,10 @@ class Vehicle:
         self._linear: LinearModel | None = None
 
     # ---- construction -------------------------------------------------------------------
+
+    def __reduce__(self) -> tuple[Any, tuple[str, dict[str, float]]]:
+        # Pickle (multiprocessing, Dask, copy.deepcopy) as the suspension and the parameters.
+        return (_rebuild, (self._suspension, dict(self._params)))
 
     @classmethod
     def paper(cls, suspension: str = "kds") -> Vehicle:
@@ -156,45 +101,44 @@ class Vehicle:
             with open(path, "rb") as f:
                 doc = tomllib.load(f)
         except tomllib.TOMLDecodeError as exc:
-            raise InvalidInputError(f"{os.fspath(path)}: not valid TOML: {exc}") from None
+            raise InvalidInputError.of(os.fspath(path), f"not valid TOML: {exc}") from None
         return cls._from_document(doc, os.fspath(path))
 
     @classmethod
     def _from_document(cls, doc: Mapping[str, Any], source: str) -> Vehicle:
         header = doc.get("vehicle", {})
         if not isinstance(header, Mapping) or "suspension" not in header:
-            raise InvalidParameterError(
-                f'{source}: needs [vehicle] suspension = "kds" or "conventional"'
+            raise InvalidParameterError.of(
+                "suspension", f'is missing in {source}: it needs [vehicle] suspension = "kds"'
             )
-        unknown_header = set(header) - {"suspension"}
+        unknown_header = sorted(set(header) - {"suspension"})
         if unknown_header:
-            raise InvalidParameterError(
-                f"{source}: unknown key(s) in [vehicle]: {sorted(unknown_header)}"
+            raise InvalidParameterError.of(
+                unknown_header[0], f"is not a key of [vehicle] in {source}"
             )
         params: dict[str, float] = {}
         for section, table in doc.items():
             if section == "vehicle":
                 continue
             if section not in SECTIONS or not isinstance(table, Mapping):
-                raise InvalidParameterError(
-                    f"{source}: unknown section [{section}]; sections are {list(SECTIONS)}"
+                raise InvalidParameterError.of(
+                    f"[{section}]", f"is not a section of {source}; sections are {list(SECTIONS)}"
                 )
             for key, value in table.items():
                 if key not in PARAMETERS:
                     raise InvalidParameterError.of(
-                        key, f"{source}: unknown key {key!r} in [{section}]"
+                        key, f"is not a parameter (in [{section}] of {source})"
                     )
                 if PARAMETERS[key].section != section:
                     raise InvalidParameterError.of(
                         key,
-                        f"{source}: key {key!r} belongs in [{PARAMETERS[key].section}], "
-                        f"not [{section}]",
+                        f"belongs in [{PARAMETERS[key].section}], not [{section}] (in {source})",
                     )
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
                     raise InvalidParameterError.of(
-                        key, f"{source}: {key} must be a number, got {value!r}"
+                        key, f"must be a number, got {value!r} (in {source})"
                     )
-                params[key] = float(value)
+                params[key] = _parameter_value(key, value)
         return cls(header["suspension"], **params)
 
     def to_toml(self, path: str | os.PathLike[str] | None = None) -> str:
@@ -269,7 +213,7 @@ class Vehicle:
         """14 for the VCS, 32 for the VKDS."""
         return int(self._model.n_states)
 
-    def equilibrium(self) -> np.ndarray:
+    def equilibrium(self) -> _F64:
         """The static-equilibrium state (absolute pressures P_0, all else 0)."""
         return self._model.equilibrium()
 
@@ -287,61 +231,65 @@ class Vehicle:
             )
         return self._linear
 
-    def rhs(self, x: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+    def rhs(self, x: npt.ArrayLike, u: npt.ArrayLike | None = None) -> _F64:
         """The nonlinear right-hand side ``ẋ = f(x, u)`` (absolute pressures in ``x``)."""
-        return self._model.rhs(_as_vector(x), _as_vector(u if u is not None else np.zeros(5)))
+        return self._model.rhs(self._state(x), self._input("u", u))
 
-    def energy(self, x: np.ndarray, u: np.ndarray | None = None) -> dict[str, float]:
+    def energy(self, x: npt.ArrayLike, u: npt.ArrayLike | None = None) -> dict[str, float]:
         """Stored energy by store (J).
 
         Keys: kinetic, springs, tyres, bars, line_kinetic, fluid, gas, total.
         """
-        return self._model.energy(_as_vector(x), _as_vector(u if u is not None else np.zeros(5)))
+        return self._model.energy(self._state(x), self._input("u", u))
 
     def power_balance(
-        self, x: np.ndarray, u: np.ndarray | None = None, u_rate: np.ndarray | None = None
+        self, x: npt.ArrayLike, u: npt.ArrayLike | None = None, u_rate: npt.ArrayLike | None = None
     ) -> dict[str, float]:
         """The terms of ``dE/dt = input − dissipation − compressibility_flux`` (W)."""
-        zeros = np.zeros(5)
         return self._model.power_balance(
-            _as_vector(x),
-            _as_vector(u if u is not None else zeros),
-            _as_vector(u_rate if u_rate is not None else zeros),
+            self._state(x), self._input("u", u), self._input("u_rate", u_rate)
         )
 
+    # Shape only: the core checks length and finiteness and names the state or input.
+    def _state(self, x: npt.ArrayLike) -> _F64:
+        return vector("x", x, check_finite=False)
+
+    def _input(self, what: str, u: npt.ArrayLike | None) -> _F64:
+        if u is None:
+            return np.zeros(len(self.input_names))
+        return vector(what, u, check_finite=False)
+
     def modes(
-        self, method: str = "eig", band_hz: Any = None, lines: str = "lumped", **options: Any
-    ):
+        self,
+        method: str = "eig",
+        band_hz: float | tuple[float, float] | None = None,
+        lines: str = "lumped",
+        **options: Any,
+    ) -> ModalResult:
         """The modes of the linear model: ``method="eig"`` (eigen-decomposition of A),
         ``"det"`` (certified roots of det(sI − Â(s))) or ``"paper"`` (Nelder–Mead on log|W(s)|).
-        See :func:`kds.modal.modes`; returns a :class:`kds.modal.ModalResult`."""
-        from kds.modal import modes
-
+        See :func:`kds.modal.modes`."""
         return modes(self, method=method, band_hz=band_hz, lines=lines, **options)
 
     def simulate(
         self,
-        scenario: Any,
+        scenario: Scenario,
         t_end: float | None = None,
         dt: float | None = None,
         method: str = "rk4",
-        model: str = "nonlinear",
+        dynamics: str = "nonlinear",
         sample_dt: float | None = None,
         **options: Any,
-    ) -> Any:
-        """Simulate this vehicle under ``scenario``; see :func:`kds.simulation.simulate`.
-
-        Returns a :class:`kds.simulation.SimResult` (``result["roll"]``, ``result.to_frame()``).
-        """
-        from kds.simulation import simulate
-
+    ) -> SimResult:
+        """Simulate this vehicle under ``scenario``; see :func:`kds.simulation.simulate`
+        (``dynamics="nonlinear"`` or ``"linear"``)."""
         return simulate(
             self,
             scenario,
             t_end=t_end,
             dt=dt,
             method=method,
-            model=model,
+            dynamics=dynamics,
             sample_dt=sample_dt,
             **options,
         )
@@ -352,8 +300,19 @@ class Vehicle:
         return self._model.hydraulic_constants()
 
 
-def _as_vector(a: Any) -> np.ndarray:
-    return np.ascontiguousarray(a, dtype=np.float64).ravel()
+def _rebuild(suspension: str, params: dict[str, float]) -> Vehicle:
+    return Vehicle(suspension, **params)
+
+
+def _parameter_value(name: str, value: Any) -> float:
+    """A parameter's value as a float: a real number (not a bool, not a string), within float
+    range. Range and finiteness are the core's to check (it knows the bounds)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidParameterError.of(name, f"must be a real number, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise InvalidParameterError.of(name, f"is too large for a float: {value!r}") from None
 
 
 def _toml_float(x: float) -> str:

@@ -5,11 +5,13 @@ use thiserror::Error;
 
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum KdsError {
-    /// A vehicle parameter is out of its physical range (or not finite).
-    #[error("{name} {reason}, got {value:e}")]
+    /// A vehicle parameter is out of its physical range (or not finite). `unit` is the
+    /// parameter's SI unit from the catalogue ("" when the name is not a parameter).
+    #[error("{name} {reason}, got {value:e}{}", unit_suffix(unit))]
     InvalidParameter {
         name: String,
         value: f64,
+        unit: String,
         reason: String,
     },
     /// A state, input signal, option or array handed to the core is unusable.
@@ -25,10 +27,28 @@ pub enum KdsError {
 
 pub type Result<T> = std::result::Result<T, KdsError>;
 
+fn unit_suffix(unit: &str) -> String {
+    if unit.is_empty() || unit == "1" {
+        String::new()
+    } else {
+        format!(" {unit}")
+    }
+}
+
 impl KdsError {
     pub fn invalid_input(what: impl Into<String>, reason: impl Into<String>) -> Self {
         KdsError::InvalidInput {
             what: what.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// An error about parameter `name`, with its unit looked up in the catalogue.
+    pub fn invalid_parameter(name: &str, value: f64, reason: impl Into<String>) -> Self {
+        KdsError::InvalidParameter {
+            name: name.to_string(),
+            value,
+            unit: crate::params::spec(name).map_or("", |s| s.unit).to_string(),
             reason: reason.into(),
         }
     }

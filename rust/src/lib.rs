@@ -6,6 +6,7 @@ pub mod integrate;
 pub mod linear;
 pub mod modal;
 pub mod model;
+pub mod parallel;
 pub mod params;
 pub mod ride;
 pub mod road;

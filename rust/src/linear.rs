@@ -198,8 +198,8 @@ impl Discretized {
         let (n, m) = (self.phi.nrows(), self.gamma0.ncols());
         for (i, o) in out.iter_mut().enumerate().take(n) {
             let mut acc = 0.0;
-            for j in 0..n {
-                acc += self.phi[(i, j)] * x[j];
+            for (j, xj) in x.iter().enumerate().take(n) {
+                acc += self.phi[(i, j)] * xj;
             }
             for k in 0..m {
                 acc += self.gamma0[(i, k)] * u0[k] + self.gamma1[(i, k)] * (u1[k] - u0[k]);

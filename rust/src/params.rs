@@ -1,5 +1,5 @@
 //! Vehicle parameters: the one table (name, unit, section, range, provenance, paper value)
-//! from which the struct, the preset, validation and the Python docs all come.
+//! from which the struct, the preset, validation and the catalogue the binding exports all come.
 
 use crate::error::{KdsError, Result};
 
@@ -13,13 +13,16 @@ pub enum Suspension {
 }
 
 impl Suspension {
+    /// Every suspension's name, the VKDS first.
+    pub const NAMES: [&'static str; 2] = ["kds", "conventional"];
+
     pub fn parse(name: &str) -> Result<Self> {
         match name {
             "conventional" | "vcs" => Ok(Suspension::Conventional),
             "kds" | "vkds" => Ok(Suspension::Kds),
             other => Err(KdsError::invalid_input(
                 "suspension",
-                format!("must be 'kds' or 'conventional', got '{other}'"),
+                format!("must be one of {:?}, got '{other}'", Suspension::NAMES),
             )),
         }
     }
@@ -67,13 +70,7 @@ pub enum Bound {
 
 impl Bound {
     fn check(self, name: &str, value: f64) -> Result<()> {
-        let fail = |reason: String| {
-            Err(KdsError::InvalidParameter {
-                name: name.to_string(),
-                value,
-                reason,
-            })
-        };
+        let fail = |reason: String| Err(KdsError::invalid_parameter(name, value, reason));
         if !value.is_finite() {
             return fail("must be finite".into());
         }
@@ -129,8 +126,8 @@ pub struct ParamSpec {
 macro_rules! parameters {
     ($( $field:ident [$unit:literal, $section:literal, $used:ident, $bound:expr, $prov:ident] = $value:expr, $desc:literal; )*) => {
         /// All parameters of either vehicle, SI units. Parameters a suspension does not read
-        /// may hold NaN (the Python layer leaves them unset).
-        #[allow(non_snake_case)]
+        /// may hold NaN (unset).
+        #[expect(non_snake_case, reason = "MODEL.md's symbols: D and d, P_0 and P_p differ in case")]
         #[derive(Clone, Debug, PartialEq)]
         pub struct Params { $( pub $field: f64, )* }
 
@@ -153,10 +150,9 @@ macro_rules! parameters {
             pub fn set(&mut self, name: &str, value: f64) -> Result<()> {
                 match name {
                     $( stringify!($field) => { self.$field = value; Ok(()) } )*
-                    other => Err(KdsError::InvalidParameter {
-                        name: other.to_string(), value,
-                        reason: "is not a kds parameter (see kds.parameters.PARAMETERS)".into(),
-                    }),
+                    other => Err(KdsError::invalid_parameter(
+                        other, value, "is not a parameter of the catalogue",
+                    )),
                 }
             }
         }
@@ -215,34 +211,34 @@ impl Params {
                 continue;
             }
             if value.is_nan() {
-                return Err(KdsError::InvalidParameter {
-                    name: spec.name.into(),
+                return Err(KdsError::invalid_parameter(
+                    spec.name,
                     value,
-                    reason: format!(
+                    format!(
                         "is required by the {} vehicle (missing or NaN)",
                         suspension.name()
                     ),
-                });
+                ));
             }
             spec.bound.check(spec.name, value)?;
         }
         if suspension == Suspension::Kds {
             if self.d >= self.D {
-                return Err(KdsError::InvalidParameter {
-                    name: "d".into(),
-                    value: self.d,
-                    reason: format!("(rod diameter) must be < D = {:e} m", self.D),
-                });
+                return Err(KdsError::invalid_parameter(
+                    "d",
+                    self.d,
+                    format!("(rod diameter) must be < D = {:e} m", self.D),
+                ));
             }
             if self.P_0 < self.P_p {
-                return Err(KdsError::InvalidParameter {
-                    name: "P_0".into(),
-                    value: self.P_0,
-                    reason: format!(
+                return Err(KdsError::invalid_parameter(
+                    "P_0",
+                    self.P_0,
+                    format!(
                         "must be >= the precharge P_p = {:e} Pa (below it an accumulator holds no fluid)",
                         self.P_p
                     ),
-                });
+                ));
             }
         }
         Ok(())

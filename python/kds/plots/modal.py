@@ -17,7 +17,7 @@ from kds.errors import InvalidInputError
 from kds.modal import _SHAPE_ROWS, ModalResult, _band, log_abs_det
 
 if TYPE_CHECKING:
-    from kds.vehicle import Vehicle
+    from kds._typing import VehicleLike as Vehicle
 
 __all__ = ["landscape", "mode_shapes"]
 

@@ -5,11 +5,12 @@
 
 use crate::error::KdsError;
 use crate::model::{Model, INPUT_NAMES};
-use crate::params::{Params, Suspension, PARAMETERS};
+use crate::params::{ParamSpec, Params, Suspension, PARAMETERS};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use pyo3::IntoPyObjectExt;
 
 mod modal;
 mod ride;
@@ -24,60 +25,47 @@ pub(crate) fn to_pyerr(err: KdsError) -> PyErr {
 }
 
 fn build_exception(py: Python<'_>, err: &KdsError) -> PyResult<PyErr> {
+    fn attr<'py, T: IntoPyObject<'py>>(
+        py: Python<'py>,
+        key: &'static str,
+        value: T,
+    ) -> PyResult<(&'static str, Bound<'py, PyAny>)> {
+        Ok((key, value.into_bound_py_any(py)?))
+    }
     let errors = py.import("kds.errors")?;
-    let message = err.to_string();
-    let (class, attrs): (&str, Vec<(&str, Py<PyAny>)>) = match err {
+    let (class, attrs) = match err {
         KdsError::InvalidParameter {
             name,
             value,
+            unit,
             reason,
         } => (
             "InvalidParameterError",
             vec![
-                ("name", name.clone().into_pyobject(py)?.into_any().unbind()),
-                ("value", value.into_pyobject(py)?.into_any().unbind()),
-                (
-                    "reason",
-                    reason.clone().into_pyobject(py)?.into_any().unbind(),
-                ),
+                attr(py, "name", name)?,
+                attr(py, "value", *value)?,
+                attr(py, "unit", unit)?,
+                attr(py, "reason", reason)?,
             ],
         ),
         KdsError::InvalidInput { what, reason } => (
             "InvalidInputError",
-            vec![
-                ("what", what.clone().into_pyobject(py)?.into_any().unbind()),
-                (
-                    "reason",
-                    reason.clone().into_pyobject(py)?.into_any().unbind(),
-                ),
-            ],
+            vec![attr(py, "what", what)?, attr(py, "reason", reason)?],
         ),
         KdsError::Integration { t, dt, reason } => (
             "IntegrationError",
             vec![
-                ("t", t.into_pyobject(py)?.into_any().unbind()),
-                ("dt", dt.into_pyobject(py)?.into_any().unbind()),
-                (
-                    "reason",
-                    reason.clone().into_pyobject(py)?.into_any().unbind(),
-                ),
+                attr(py, "t", *t)?,
+                attr(py, "dt", *dt)?,
+                attr(py, "reason", reason)?,
             ],
         ),
         KdsError::Convergence { region, reason } => (
             "ConvergenceError",
-            vec![
-                (
-                    "region",
-                    region.clone().into_pyobject(py)?.into_any().unbind(),
-                ),
-                (
-                    "reason",
-                    reason.clone().into_pyobject(py)?.into_any().unbind(),
-                ),
-            ],
+            vec![attr(py, "region", region)?, attr(py, "reason", reason)?],
         ),
     };
-    let instance = errors.getattr(class)?.call1((message,))?;
+    let instance = errors.getattr(class)?.call1((err.to_string(),))?;
     for (key, value) in attrs {
         instance.setattr(key, value)?;
     }
@@ -108,6 +96,9 @@ pub(crate) fn slice_of<'a>(
     })
 }
 
+/// What `Model.__reduce__` returns: the class and its constructor's arguments.
+type ModelReduction<'py> = (Bound<'py, PyAny>, (&'static str, Bound<'py, PyDict>));
+
 /// One validated vehicle model (the Python `kds.Vehicle` builds and caches it).
 #[pyclass(name = "Model", module = "kds._core", frozen)]
 pub struct PyModel {
@@ -125,23 +116,45 @@ impl PyModel {
         for (key, value) in params.iter() {
             let name: String = key.extract()?;
             let value: f64 = value.extract().map_err(|_| {
-                to_pyerr(KdsError::InvalidParameter {
-                    name: name.clone(),
-                    value: f64::NAN,
-                    reason: "must be a real number".into(),
-                })
+                to_pyerr(KdsError::invalid_parameter(
+                    &name,
+                    f64::NAN,
+                    "must be a real number",
+                ))
             })?;
             if !value.is_finite() {
-                return Err(to_pyerr(KdsError::InvalidParameter {
-                    name,
+                return Err(to_pyerr(KdsError::invalid_parameter(
+                    &name,
                     value,
-                    reason: "must be finite".into(),
-                }));
+                    "must be finite",
+                )));
             }
             values.set(&name, value).map_err(to_pyerr)?;
         }
         let inner = Model::new(suspension, values).map_err(to_pyerr)?;
         Ok(PyModel { inner })
+    }
+
+    /// Pickle (and `copy.deepcopy`) as the constructor's arguments: the parameters set.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<ModelReduction<'py>> {
+        let py = slf.py();
+        let this = slf.get();
+        Ok((
+            py.get_type::<PyModel>().into_any(),
+            (this.inner.suspension.name(), this.parameters(py)?),
+        ))
+    }
+
+    /// The parameters this model was built from (SI), by name; unset ones are left out.
+    #[getter]
+    fn parameters<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let out = PyDict::new(py);
+        for spec in PARAMETERS {
+            if let Some(v) = self.inner.params.get(spec.name).filter(|v| !v.is_nan()) {
+                out.set_item(spec.name, v)?;
+            }
+        }
+        Ok(out)
     }
 
     #[getter]
@@ -272,32 +285,104 @@ impl PyModel {
     }
 }
 
-/// The parameter table: one dict per parameter (name, unit, section, used_by, bound,
-/// provenance, paper_value, description).
+/// One parameter of the catalogue (`crate::params::PARAMETERS`): symbol, SI unit, TOML
+/// section, which vehicle reads it, admissible range, preset value and its provenance.
+#[pyclass(name = "ParameterSpec", module = "kds._core", frozen)]
+pub struct PyParameterSpec {
+    spec: &'static ParamSpec,
+}
+
+#[pymethods]
+impl PyParameterSpec {
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.spec.name
+    }
+    #[getter]
+    fn unit(&self) -> &'static str {
+        self.spec.unit
+    }
+    #[getter]
+    fn section(&self) -> &'static str {
+        self.spec.section
+    }
+    /// "both", "conventional" or "kds".
+    #[getter]
+    fn used_by(&self) -> &'static str {
+        self.spec.used_by.name()
+    }
+    /// The admissible range in words, e.g. "> 0".
+    #[getter]
+    fn bound(&self) -> String {
+        self.spec.bound.describe()
+    }
+    /// "paper" (the paper's list) or "identified" (chosen to reproduce its published modes).
+    #[getter]
+    fn provenance(&self) -> &'static str {
+        self.spec.provenance.name()
+    }
+    /// The value in the paper preset (MODEL.md §5), SI.
+    #[getter]
+    fn paper_value(&self) -> f64 {
+        self.spec.paper_value
+    }
+    #[getter]
+    fn description(&self) -> &'static str {
+        self.spec.description
+    }
+    /// Whether a vehicle with `suspension` ("kds" or "conventional") reads this parameter.
+    fn used_for(&self, suspension: &str) -> PyResult<bool> {
+        let s = Suspension::parse(suspension).map_err(to_pyerr)?;
+        Ok(self.spec.used_by.includes(s))
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "ParameterSpec({} [{}], {}, {} = {:e})",
+            self.spec.name,
+            self.spec.unit,
+            self.spec.section,
+            self.spec.provenance.name(),
+            self.spec.paper_value
+        )
+    }
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<(Bound<'py, PyAny>, (&'static str,))> {
+        let module = py.import("kds._core")?;
+        Ok((module.getattr("parameter_spec")?, (self.spec.name,)))
+    }
+}
+
+/// The parameter catalogue, in its order (TOML sections follow it).
 #[pyfunction]
-fn parameter_specs(py: Python<'_>) -> PyResult<Vec<Bound<'_, PyDict>>> {
+fn parameter_specs() -> Vec<PyParameterSpec> {
     PARAMETERS
         .iter()
-        .map(|s| {
-            let d = PyDict::new(py);
-            d.set_item("name", s.name)?;
-            d.set_item("unit", s.unit)?;
-            d.set_item("section", s.section)?;
-            d.set_item("used_by", s.used_by.name())?;
-            d.set_item("bound", s.bound.describe())?;
-            d.set_item("provenance", s.provenance.name())?;
-            d.set_item("paper_value", s.paper_value)?;
-            d.set_item("description", s.description)?;
-            Ok(d)
-        })
+        .map(|spec| PyParameterSpec { spec })
         .collect()
+}
+
+/// One parameter's specification by name.
+#[pyfunction]
+fn parameter_spec(name: &str) -> PyResult<PyParameterSpec> {
+    crate::params::spec(name)
+        .map(|spec| PyParameterSpec { spec })
+        .ok_or_else(|| {
+            to_pyerr(KdsError::invalid_parameter(
+                name,
+                f64::NAN,
+                "is not a parameter of the catalogue",
+            ))
+        })
 }
 
 #[pymodule]
 #[pyo3(name = "_core")]
 fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyModel>()?;
+    m.add_class::<PyParameterSpec>()?;
     m.add_function(wrap_pyfunction!(parameter_specs, m)?)?;
+    m.add_function(wrap_pyfunction!(parameter_spec, m)?)?;
+    m.add("SUSPENSIONS", Suspension::NAMES)?;
+    m.add("INPUT_NAMES", INPUT_NAMES)?;
     modal::register(m)?;
     ride::register(m)?;
     simulate::register(m)?;

@@ -1,0 +1,146 @@
+"""The argument checks every module of kds shares (one place, one wording).
+
+Each returns the clean value or raises :class:`~kds.errors.InvalidInputError` naming the
+argument, the rule and the value, in the core's words: ``"dt: must be finite and > 0 s, got 0"``.
+Booleans are never numbers here (``True`` is not a mass), and a float is never silently
+truncated to an integer.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Iterable, Sequence
+from typing import Any, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+
+from kds.errors import InvalidInputError
+
+__all__ = [
+    "choice",
+    "finite",
+    "integer",
+    "nonnegative",
+    "positive",
+    "seed",
+    "seeds",
+    "threads",
+    "vector",
+]
+
+_T = TypeVar("_T")
+
+#: Seeds are 64-bit unsigned integers (the core's xoshiro streams are seeded with them).
+SEED_LIMIT = 2**64
+#: The most threads one call may ask for (the core refuses more).
+MAX_THREADS = 1024
+
+
+def _with_unit(unit: str) -> str:
+    return f" {unit}" if unit and unit != "1" else ""
+
+
+def _real(what: str, value: Any, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise InvalidInputError.of(what, f"must be a real number{_with_unit(unit)}, got {value!r}")
+    try:
+        return float(value)
+    except OverflowError:
+        raise InvalidInputError.of(what, f"is too large for a float, got {value!r}") from None
+
+
+def finite(what: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float."""
+    v = _real(what, value, unit)
+    if not math.isfinite(v):
+        raise InvalidInputError.of(what, f"must be finite{_with_unit(unit)}, got {v}")
+    return v
+
+
+def positive(what: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float > 0."""
+    v = _real(what, value, unit)
+    if not (math.isfinite(v) and v > 0):
+        raise InvalidInputError.of(what, f"must be finite and > 0{_with_unit(unit)}, got {v}")
+    return v
+
+
+def nonnegative(what: str, value: Any, unit: str = "") -> float:
+    """``value`` as a finite float ≥ 0."""
+    v = _real(what, value, unit)
+    if not (math.isfinite(v) and v >= 0):
+        raise InvalidInputError.of(what, f"must be finite and >= 0{_with_unit(unit)}, got {v}")
+    return v
+
+
+def integer(what: str, value: Any, lo: int | None = None, hi: int | None = None) -> int:
+    """``value`` as an int in ``[lo, hi]`` (either end open when None). Python and NumPy
+    integers only: ``2.0``, ``"2"`` and ``True`` are refused, not converted."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InvalidInputError.of(what, f"must be an integer, got {value!r}")
+    v = int(value)
+    if (lo is not None and v < lo) or (hi is not None and v > hi):
+        lo_s = "-inf" if lo is None else str(lo)
+        hi_s = "inf" if hi is None else str(hi)
+        raise InvalidInputError.of(what, f"must be an integer in [{lo_s}, {hi_s}], got {v}")
+    return v
+
+
+def choice(what: str, value: Any, options: Sequence[_T]) -> _T:
+    """``value`` if it is one of ``options``."""
+    for option in options:
+        if type(value) is type(option) and value == option:
+            return option
+    listed = ", ".join(repr(o) for o in options)
+    raise InvalidInputError.of(what, f"must be one of {listed}, got {value!r}")
+
+
+def seed(value: Any, what: str = "seed") -> int:
+    """A seed: an integer in [0, 2**64)."""
+    return integer(what, value, 0, SEED_LIMIT - 1)
+
+
+def seeds(values: Iterable[Any], what: str = "seeds") -> list[int]:
+    """A list of distinct seeds (a repeated seed would repeat a run and shrink the spread)."""
+    if isinstance(values, (str, bytes)):
+        raise InvalidInputError.of(what, f"must be integers, got the string {values!r}")
+    out = [seed(v, what) for v in values]
+    if len(set(out)) != len(out):
+        dup = next(s for s in out if out.count(s) > 1)
+        raise InvalidInputError.of(what, f"must be distinct, got {dup} more than once")
+    return out
+
+
+def threads(value: Any) -> int | None:
+    """A thread count for the core's per-call pool: None (all cores, or ``RAYON_NUM_THREADS``)
+    or an integer in [1, 1024]."""
+    if value is None:
+        return None
+    return integer("threads", value, 1, MAX_THREADS)
+
+
+def vector(
+    what: str,
+    value: Any,
+    length: int | None = None,
+    *,
+    dtype: type = np.float64,
+    check_finite: bool = True,
+) -> npt.NDArray[Any]:
+    """``value`` as a C-contiguous 1-D array (of ``length`` entries when given), finite unless
+    ``check_finite`` is off (where the core checks each entry and names it). A 2-D array is
+    refused, not flattened."""
+    try:
+        a = np.asarray(value, dtype=dtype)
+    except (TypeError, ValueError):
+        raise InvalidInputError.of(what, f"must be an array of numbers, got {value!r}") from None
+    if a.ndim != 1:
+        raise InvalidInputError.of(what, f"must be 1-D, got shape {a.shape}")
+    if length is not None and a.size != length:
+        raise InvalidInputError.of(what, f"must have {length} entries, got {a.size}")
+    if check_finite and not np.all(np.isfinite(a)):
+        k = int(np.argmax(~np.isfinite(a)))
+        raise InvalidInputError.of(what, f"must be finite, got {a[k]} at index {k}")
+    return np.ascontiguousarray(a)
