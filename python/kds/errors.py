@@ -84,7 +84,7 @@ class InvalidInputError(KdsError, ValueError):
 
     @classmethod
     def of(cls, what: str, reason: str) -> InvalidInputError:
-        """The error for ``what`` (an argument, a state, a file and line): ``"<what>: <reason>"``."""
+        """The error for ``what`` (an argument, a state, a file and line): "<what>: <reason>"."""
         err = cls(f"{what}: {reason}")
         err.what, err.reason = what, reason
         return err
