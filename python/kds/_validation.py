@@ -133,7 +133,7 @@ def vector(
     ``check_finite`` is off (where the core checks each entry and names it). A 2-D array is
     refused, not flattened."""
     try:
-        a = np.asarray(value, dtype=dtype)
+        a: npt.NDArray[Any] = np.asarray(value, dtype=dtype)
     except (TypeError, ValueError):
         raise InvalidInputError.of(what, f"must be an array of numbers, got {value!r}") from None
     if a.ndim != 1:

@@ -58,7 +58,7 @@ class LinearModel:
 
     @property
     def n_states(self) -> int:
-        return self.A.shape[0]
+        return int(self.A.shape[0])
 
     def state_index(self, name: str) -> int:
         """Position of state ``name`` in the state vector."""

@@ -7,14 +7,25 @@ definitions of MODEL.md §6.
 from __future__ import annotations
 
 import html
+import math
 import os
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
+import numpy as np
+import numpy.typing as npt
+import pandas as pd
+
+from kds import ride, road, scenarios
 from kds.parameters import PARAMETERS
+from kds.plots import modal as modal_plots
+from kds.plots import ride as ride_plots
+from kds.plots import time as time_plots
 from kds.report import Figure, Report, Section, Table, run_report
-from kds.simulation import SimulationWarning
+from kds.simulation import SimulationWarning, pressure_sweep, simulate_batch
 from kds.vehicle import Vehicle
 
 __all__ = ["Options", "reproduce", "ASSUMPTIONS"]
@@ -107,8 +118,6 @@ def _preamble(options: Options, vehicles: dict[str, Vehicle]) -> str:
 
 
 def _parameters_section(vehicles: dict[str, Vehicle]) -> Section:
-    import pandas as pd
-
     frame = pd.DataFrame(
         {name: pd.Series(dict(v.params)) for name, v in vehicles.items()}
     ).rename_axis("parameter")
@@ -129,10 +138,6 @@ def _pct(new: float, old: float) -> str:
 
 
 def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
-    import numpy as np
-
-    from kds.plots import modal as modal_plots
-
     section = Section(
         "modes",
         "Modal analysis (the paper's Table 1)",
@@ -211,9 +216,7 @@ def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     return section
 
 
-def _peak(values) -> float:
-    import numpy as np
-
+def _peak(values: npt.ArrayLike) -> float:
     return float(np.max(np.abs(values)))
 
 
@@ -228,12 +231,6 @@ def _compare(numbers: dict[str, float], what: str, unit: str, by_tag: dict[str, 
 
 
 def _manoeuvre_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
-    import math
-
-    from kds import scenarios
-    from kds.plots import time as time_plots
-    from kds.simulation import simulate_batch
-
     manoeuvres = {"fishhook": scenarios.fishhook(), "slalom": scenarios.slalom()}
     section = Section(
         "manoeuvres",
@@ -273,12 +270,6 @@ def _manoeuvre_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
 
 
 def _pressure_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
-    import math
-
-    from kds import scenarios
-    from kds.plots import time as time_plots
-    from kds.simulation import pressure_sweep
-
     section = Section(
         "pressure",
         "Oil-pressure sweep: roll of the VKDS at 20, 30 and 40 bar (the paper's Figs. 9–10)",
@@ -308,14 +299,6 @@ def _pressure_section(vehicles: dict[str, Vehicle], options: Options) -> Section
 
 
 def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
-    import math
-
-    import numpy as np
-
-    from kds import scenarios
-    from kds.plots import time as time_plots
-    from kds.simulation import simulate_batch
-
     section = Section(
         "warp_bump",
         "Warp (articulation) and one-sided bump (the paper's Figs. 11–14)",
@@ -378,11 +361,6 @@ def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
 
 
 def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
-    import numpy as np
-
-    from kds import road
-    from kds.plots import ride as ride_plots
-
     vehicle = next(iter(vehicles.values()))
     speed = 72.0
     duration = 30.0 if options.quick else 120.0
@@ -415,11 +393,6 @@ def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section
 
 
 def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
-    import numpy as np
-
-    from kds import ride
-    from kds.plots import ride as ride_plots
-
     seeds = 8 if options.quick else 200
     section = Section(
         "ride",
@@ -471,7 +444,10 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     return section
 
 
-def _named(name: str, build):
+_Build = TypeVar("_Build", bound=Callable[[], Section])
+
+
+def _named(name: str, build: _Build) -> _Build:
     build.__name__ = name
     return build
 

@@ -224,7 +224,15 @@ class Vehicle:
         if self._linear is None:
             d = self._model.linearize()
             self._linear = LinearModel(
-                **d,
+                A=d["A"],
+                B=d["B"],
+                M=d["M"],
+                C=d["C"],
+                K=d["K"],
+                G=d["G"],
+                S=d["S"],
+                H_l=d["H_l"],
+                x_eq=d["x_eq"],
                 state_names=tuple(self._model.state_names),
                 input_names=tuple(self._model.input_names),
                 suspension=self._suspension,
