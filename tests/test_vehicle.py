@@ -216,3 +216,33 @@ def test_rhs_and_energy_refuse_bad_states():
     emptied[7] = 1.0  # beta_A = 1 rad: 6 cm stroke
     with pytest.raises(kds.InvalidInputError, match="empties a chamber"):
         v.energy(emptied)
+
+
+def test_unreadable_toml_files_name_the_file(tmp_path):
+    missing = tmp_path / "missing.toml"
+    with pytest.raises(kds.InvalidInputError, match="missing.toml: cannot read") as info:
+        kds.Vehicle.from_toml(missing)
+    assert info.value.what == str(missing)
+    latin = tmp_path / "latin.toml"
+    latin.write_bytes(b'[vehicle]\nsuspension = "kds"\n# caf\xe9\n')
+    with pytest.raises(kds.InvalidInputError, match=r"latin.toml, line 3: is not UTF-8"):
+        kds.Vehicle.from_toml(latin)
+    big = tmp_path / "big.toml"
+    big.write_bytes(b"#" * (kds.vehicle.MAX_TOML_BYTES + 1))
+    with pytest.raises(kds.InvalidInputError, match="larger than"):
+        kds.Vehicle.from_toml(big)
+
+
+@pytest.mark.parametrize("value", [True, "12", None, 10**400])
+def test_parameters_that_are_not_real_numbers_are_refused_by_name(value):
+    with pytest.raises(kds.InvalidParameterError) as info:
+        kds.Vehicle.paper().replace(m_s=value)
+    assert info.value.name == "m_s"
+
+
+def test_out_of_range_parameters_carry_their_unit():
+    with pytest.raises(kds.InvalidParameterError) as info:
+        kds.Vehicle.paper().replace(m_s=-1.0)
+    err = info.value
+    assert (err.name, err.value, err.unit, err.reason) == ("m_s", -1.0, "kg", "must be > 0")
+    assert str(err).endswith("kg")

@@ -25,6 +25,9 @@ __all__ = ["Vehicle", "LinearModel", "SUSPENSIONS"]
 
 _F64 = npt.NDArray[np.float64]
 
+#: The largest vehicle TOML file read (bytes); a vehicle file is a few kB.
+MAX_TOML_BYTES = 1 << 20
+
 #: Accepted suspension names: the VKDS and the conventional VCS (from the core).
 SUSPENSIONS: tuple[str, ...] = tuple(_core.SUSPENSIONS)
 
@@ -95,14 +98,32 @@ class Vehicle:
 
         The file has ``[vehicle] suspension = "kds" | "conventional"`` and one table per
         section of :data:`kds.parameters.SECTIONS`. Unknown sections or keys, keys in the wrong
-        section, and missing parameters of the chosen suspension are errors.
+        section, and missing parameters of the chosen suspension are errors, and so are a file
+        that cannot be read, is not UTF-8 or is larger than :data:`MAX_TOML_BYTES`.
         """
+        source = os.fspath(path)
         try:
             with open(path, "rb") as f:
-                doc = tomllib.load(f)
+                # Bounded read: a vehicle file is a few kB, and /dev/zero never ends.
+                raw = f.read(MAX_TOML_BYTES + 1)
+        except OSError as exc:
+            raise InvalidInputError.of(source, f"cannot read: {exc.strerror or exc}") from None
+        if len(raw) > MAX_TOML_BYTES:
+            raise InvalidInputError.of(
+                source, f"is larger than {MAX_TOML_BYTES} bytes: not a vehicle file"
+            )
+        try:
+            text = raw.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            line = raw[: exc.start].count(b"\n") + 1
+            raise InvalidInputError.of(
+                f"{source}, line {line}", "is not UTF-8 text (TOML files are UTF-8)"
+            ) from None
+        try:
+            doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise InvalidInputError.of(os.fspath(path), f"not valid TOML: {exc}") from None
-        return cls._from_document(doc, os.fspath(path))
+            raise InvalidInputError.of(source, f"not valid TOML: {exc}") from None
+        return cls._from_document(doc, source)
 
     @classmethod
     def _from_document(cls, doc: Mapping[str, Any], source: str) -> Vehicle:
