@@ -246,3 +246,14 @@ def test_out_of_range_parameters_carry_their_unit():
     err = info.value
     assert (err.name, err.value, err.unit, err.reason) == ("m_s", -1.0, "kg", "must be > 0")
     assert str(err).endswith("kg")
+
+
+@pytest.mark.parametrize("name", ["m_s", "k_t", "E", "H", "P_0"])
+def test_absurd_magnitudes_are_refused_with_the_plausible_range(name):
+    lo, hi = PARAMETERS[name].plausible
+    preset = PARAMETERS[name].paper_value
+    assert lo <= preset <= hi
+    for value in (hi * 10, lo / 10 if lo > 0 else -1.0):
+        with pytest.raises(kds.InvalidParameterError) as info:
+            kds.Vehicle.paper().replace(**{name: value})
+        assert info.value.name == name

@@ -1,7 +1,9 @@
 """The parameter catalogue of both vehicles, read from the Rust core (its single source).
 
 Each :class:`ParameterSpec` carries the MODEL.md symbol in ASCII, the SI unit, the TOML section,
-which vehicle reads it, the admissible range, the preset value and where that value comes from
+which vehicle reads it, the sign rule (``bound``) and the physically plausible range
+(``plausible``: wide enough for any road vehicle, narrow enough to refuse absurd magnitudes such
+as 1e-300 kg that would overflow the derived matrices), the preset value and where that value comes from
 ("paper": the paper's parameter list; "identified": not given by the paper, identified so that
 the model reproduces the paper's published natural frequencies and damping ratios).
 
@@ -27,7 +29,16 @@ SECTIONS: dict[str, list[str]] = {}
 for _spec in PARAMETERS.values():
     SECTIONS.setdefault(_spec.section, []).append(_spec.name)
 
-_COLUMNS = ("unit", "section", "used_by", "bound", "provenance", "paper_value", "description")
+_COLUMNS = (
+    "unit",
+    "section",
+    "used_by",
+    "bound",
+    "plausible",
+    "provenance",
+    "paper_value",
+    "description",
+)
 
 
 def used_parameters(suspension: str) -> list[str]:

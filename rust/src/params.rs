@@ -118,13 +118,19 @@ pub struct ParamSpec {
     pub section: &'static str,
     pub used_by: UsedBy,
     pub bound: Bound,
+    /// The physically plausible range (lo, hi), SI, both ends included: far beyond any road
+    /// vehicle, but it refuses absurd magnitudes (1e-300 kg, 1e300 N/m) that would make the
+    /// derived matrices overflow or the integrators crawl. The preset lies inside.
+    pub plausible: (f64, f64),
     pub provenance: Provenance,
     pub paper_value: f64,
     pub description: &'static str,
 }
 
+// Each row: name [unit, TOML section, used by, sign rule, plausible range, provenance] =
+// preset value, description.
 macro_rules! parameters {
-    ($( $field:ident [$unit:literal, $section:literal, $used:ident, $bound:expr, $prov:ident] = $value:expr, $desc:literal; )*) => {
+    ($( $field:ident [$unit:literal, $section:literal, $used:ident, $bound:expr, $plausible:expr, $prov:ident] = $value:expr, $desc:literal; )*) => {
         /// All parameters of either vehicle, SI units. Parameters a suspension does not read
         /// may hold NaN (unset).
         #[expect(non_snake_case, reason = "MODEL.md's symbols: D and d, P_0 and P_p differ in case")]
@@ -133,7 +139,8 @@ macro_rules! parameters {
 
         pub const PARAMETERS: &[ParamSpec] = &[ $( ParamSpec {
             name: stringify!($field), unit: $unit, section: $section, used_by: UsedBy::$used,
-            bound: $bound, provenance: Provenance::$prov, paper_value: $value, description: $desc,
+            bound: $bound, plausible: $plausible, provenance: Provenance::$prov,
+            paper_value: $value, description: $desc,
         }, )* ];
 
         impl Params {
@@ -160,45 +167,45 @@ macro_rules! parameters {
 }
 
 parameters! {
-    m_s     ["kg", "body", Both, Bound::Positive, Paper] = 1558.0, "sprung mass";
-    I_theta ["kg m^2", "body", Both, Bound::Positive, Paper] = 2381.0, "pitch moment of inertia of the sprung mass (the paper's list labels it I_xx; swapped)";
-    I_phi   ["kg m^2", "body", Both, Bound::Positive, Paper] = 600.0, "roll moment of inertia of the sprung mass (the paper's list labels it I_yy; swapped)";
-    a       ["m", "body", Both, Bound::Positive, Paper] = 1.25, "distance from the sprung-mass CG to the front axle";
-    b       ["m", "body", Both, Bound::Positive, Paper] = 1.53, "distance from the sprung-mass CG to the rear axle";
-    t_f     ["m", "body", Both, Bound::Positive, Paper] = 0.6, "front half track";
-    t_r     ["m", "body", Both, Bound::Positive, Paper] = 0.5, "rear half track";
-    h       ["m", "body", Both, Bound::Finite, Identified] = 0.5, "CG height above the roll axis; roll moment M_x = m_s h a_y";
-    m_uf    ["kg", "suspension", Both, Bound::Positive, Paper] = 96.4, "unsprung mass of each front wheel";
-    m_ur    ["kg", "suspension", Both, Bound::Positive, Paper] = 105.6, "unsprung mass of each rear wheel";
-    k_sf    ["N/m", "suspension", Both, Bound::NonNegative, Paper] = 36.6e3, "front suspension spring rate (at the wheel)";
-    k_sr    ["N/m", "suspension", Both, Bound::NonNegative, Paper] = 42.7e3, "rear suspension spring rate (at the wheel)";
-    c_sf    ["N s/m", "suspension", Both, Bound::NonNegative, Paper] = 3000.0, "front damper coefficient (at the wheel)";
-    c_sr    ["N s/m", "suspension", Both, Bound::NonNegative, Paper] = 2700.0, "rear damper coefficient (at the wheel)";
-    k_t     ["N/m", "suspension", Both, Bound::Positive, Paper] = 381.0e3, "tyre vertical stiffness (all four wheels)";
-    k_arb_f ["N/m", "anti_roll_bars", Conventional, Bound::NonNegative, Paper] = 45.0e3, "front anti-roll bar stiffness";
-    k_arb_r ["N/m", "anti_roll_bars", Conventional, Bound::NonNegative, Paper] = 8.0e3, "rear anti-roll bar stiffness";
-    eta_f   ["1", "anti_roll_bars", Conventional, Bound::NonNegative, Identified] = 0.396, "front bar motion ratio; wheel rate k_af = eta_f^2 k_arb_f (7.06 N/mm)";
-    eta_r   ["1", "anti_roll_bars", Conventional, Bound::NonNegative, Identified] = 0.592, "rear bar motion ratio; wheel rate k_ar = eta_r^2 k_arb_r (2.80 N/mm)";
-    l_1     ["m", "kds_bars", Kds, Bound::Positive, Identified] = 0.25, "outer (wheel) arm length of each KDS half-bar";
-    l_2     ["m", "kds_bars", Kds, Bound::Positive, Identified] = 0.06, "inner (cylinder) arm length of each KDS half-bar";
-    K_h_f   ["N m/rad", "kds_bars", Kds, Bound::Positive, Identified] = 17.6e3, "torsional stiffness of each front KDS half-bar";
-    K_h_r   ["N m/rad", "kds_bars", Kds, Bound::Positive, Identified] = 7.0e3, "torsional stiffness of each rear KDS half-bar";
-    I_bar   ["kg m^2", "kds_bars", Kds, Bound::Positive, Identified] = 0.005, "rotary inertia of each half-bar";
-    D       ["m", "cylinders", Kds, Bound::Positive, Paper] = 0.05, "cylinder bore";
-    d       ["m", "cylinders", Kds, Bound::Positive, Paper] = 0.03, "piston-rod diameter (d < D)";
-    V_c0    ["m^3", "cylinders", Kds, Bound::Positive, Identified] = 0.1e-3, "volume of each chamber (with its fittings) at mid stroke";
-    H       ["Pa s/m^3", "cylinders", Kds, Bound::Positive, Identified] = 1.0e13, "cross-piston leakage resistance";
-    rho     ["kg/m^3", "fluid", Kds, Bound::Positive, Paper] = 870.0, "fluid density";
-    E       ["Pa", "fluid", Kds, Bound::Positive, Paper] = 1400.0e6, "fluid bulk modulus";
-    mu      ["Pa s", "fluid", Kds, Bound::NonNegative, Identified] = 0.040, "fluid dynamic viscosity (46 cSt)";
-    l_p     ["m", "lines", Kds, Bound::Positive, Identified] = 3.0, "length of each line from a chamber to its accumulator";
-    d_p     ["m", "lines", Kds, Bound::Positive, Identified] = 0.010, "inner diameter of each line";
-    R_v     ["Pa s/m^3", "lines", Kds, Bound::NonNegative, Identified] = 1.71e9, "damper-valve linear loss of each line";
-    K_v     ["Pa s^2/m^6", "lines", Kds, Bound::NonNegative, Identified] = 0.0, "quadratic (orifice) valve loss of each line; off in the preset";
-    V_p     ["m^3", "accumulators", Kds, Bound::Positive, Paper] = 0.65e-3, "accumulator gas volume at precharge";
-    P_p     ["Pa", "accumulators", Kds, Bound::Positive, Paper] = 20.0e5, "accumulator precharge pressure";
-    P_0     ["Pa", "accumulators", Kds, Bound::Positive, Paper] = 40.0e5, "mean (static) system pressure, P_0 >= P_p";
-    n       ["1", "accumulators", Kds, Bound::Closed(1.0, 5.0 / 3.0), Identified] = 1.4, "polytropic index of the accumulator gas (1 isothermal .. 5/3)";
+    m_s     ["kg", "body", Both, Bound::Positive, (10.0, 1e5), Paper] = 1558.0, "sprung mass";
+    I_theta ["kg m^2", "body", Both, Bound::Positive, (0.1, 1e6), Paper] = 2381.0, "pitch moment of inertia of the sprung mass (the paper's list labels it I_xx; swapped)";
+    I_phi   ["kg m^2", "body", Both, Bound::Positive, (0.1, 1e6), Paper] = 600.0, "roll moment of inertia of the sprung mass (the paper's list labels it I_yy; swapped)";
+    a       ["m", "body", Both, Bound::Positive, (0.05, 20.0), Paper] = 1.25, "distance from the sprung-mass CG to the front axle";
+    b       ["m", "body", Both, Bound::Positive, (0.05, 20.0), Paper] = 1.53, "distance from the sprung-mass CG to the rear axle";
+    t_f     ["m", "body", Both, Bound::Positive, (0.05, 5.0), Paper] = 0.6, "front half track";
+    t_r     ["m", "body", Both, Bound::Positive, (0.05, 5.0), Paper] = 0.5, "rear half track";
+    h       ["m", "body", Both, Bound::Finite, (-5.0, 5.0), Identified] = 0.5, "CG height above the roll axis; roll moment M_x = m_s h a_y";
+    m_uf    ["kg", "suspension", Both, Bound::Positive, (0.1, 1e4), Paper] = 96.4, "unsprung mass of each front wheel";
+    m_ur    ["kg", "suspension", Both, Bound::Positive, (0.1, 1e4), Paper] = 105.6, "unsprung mass of each rear wheel";
+    k_sf    ["N/m", "suspension", Both, Bound::NonNegative, (0.0, 1e8), Paper] = 36.6e3, "front suspension spring rate (at the wheel)";
+    k_sr    ["N/m", "suspension", Both, Bound::NonNegative, (0.0, 1e8), Paper] = 42.7e3, "rear suspension spring rate (at the wheel)";
+    c_sf    ["N s/m", "suspension", Both, Bound::NonNegative, (0.0, 1e7), Paper] = 3000.0, "front damper coefficient (at the wheel)";
+    c_sr    ["N s/m", "suspension", Both, Bound::NonNegative, (0.0, 1e7), Paper] = 2700.0, "rear damper coefficient (at the wheel)";
+    k_t     ["N/m", "suspension", Both, Bound::Positive, (1e3, 1e9), Paper] = 381.0e3, "tyre vertical stiffness (all four wheels)";
+    k_arb_f ["N/m", "anti_roll_bars", Conventional, Bound::NonNegative, (0.0, 1e8), Paper] = 45.0e3, "front anti-roll bar stiffness";
+    k_arb_r ["N/m", "anti_roll_bars", Conventional, Bound::NonNegative, (0.0, 1e8), Paper] = 8.0e3, "rear anti-roll bar stiffness";
+    eta_f   ["1", "anti_roll_bars", Conventional, Bound::NonNegative, (0.0, 10.0), Identified] = 0.396, "front bar motion ratio; wheel rate k_af = eta_f^2 k_arb_f (7.06 N/mm)";
+    eta_r   ["1", "anti_roll_bars", Conventional, Bound::NonNegative, (0.0, 10.0), Identified] = 0.592, "rear bar motion ratio; wheel rate k_ar = eta_r^2 k_arb_r (2.80 N/mm)";
+    l_1     ["m", "kds_bars", Kds, Bound::Positive, (1e-3, 5.0), Identified] = 0.25, "outer (wheel) arm length of each KDS half-bar";
+    l_2     ["m", "kds_bars", Kds, Bound::Positive, (1e-3, 5.0), Identified] = 0.06, "inner (cylinder) arm length of each KDS half-bar";
+    K_h_f   ["N m/rad", "kds_bars", Kds, Bound::Positive, (1.0, 1e8), Identified] = 17.6e3, "torsional stiffness of each front KDS half-bar";
+    K_h_r   ["N m/rad", "kds_bars", Kds, Bound::Positive, (1.0, 1e8), Identified] = 7.0e3, "torsional stiffness of each rear KDS half-bar";
+    I_bar   ["kg m^2", "kds_bars", Kds, Bound::Positive, (1e-6, 100.0), Identified] = 0.005, "rotary inertia of each half-bar";
+    D       ["m", "cylinders", Kds, Bound::Positive, (1e-3, 1.0), Paper] = 0.05, "cylinder bore";
+    d       ["m", "cylinders", Kds, Bound::Positive, (1e-4, 1.0), Paper] = 0.03, "piston-rod diameter (d < D)";
+    V_c0    ["m^3", "cylinders", Kds, Bound::Positive, (1e-7, 1.0), Identified] = 0.1e-3, "volume of each chamber (with its fittings) at mid stroke";
+    H       ["Pa s/m^3", "cylinders", Kds, Bound::Positive, (1e6, 1e30), Identified] = 1.0e13, "cross-piston leakage resistance";
+    rho     ["kg/m^3", "fluid", Kds, Bound::Positive, (100.0, 2e4), Paper] = 870.0, "fluid density";
+    E       ["Pa", "fluid", Kds, Bound::Positive, (1e6, 1e11), Paper] = 1400.0e6, "fluid bulk modulus";
+    mu      ["Pa s", "fluid", Kds, Bound::NonNegative, (0.0, 10.0), Identified] = 0.040, "fluid dynamic viscosity (46 cSt)";
+    l_p     ["m", "lines", Kds, Bound::Positive, (1e-3, 100.0), Identified] = 3.0, "length of each line from a chamber to its accumulator";
+    d_p     ["m", "lines", Kds, Bound::Positive, (1e-4, 0.5), Identified] = 0.010, "inner diameter of each line";
+    R_v     ["Pa s/m^3", "lines", Kds, Bound::NonNegative, (0.0, 1e14), Identified] = 1.71e9, "damper-valve linear loss of each line";
+    K_v     ["Pa s^2/m^6", "lines", Kds, Bound::NonNegative, (0.0, 1e20), Identified] = 0.0, "quadratic (orifice) valve loss of each line; off in the preset";
+    V_p     ["m^3", "accumulators", Kds, Bound::Positive, (1e-7, 1.0), Paper] = 0.65e-3, "accumulator gas volume at precharge";
+    P_p     ["Pa", "accumulators", Kds, Bound::Positive, (1e4, 1e9), Paper] = 20.0e5, "accumulator precharge pressure";
+    P_0     ["Pa", "accumulators", Kds, Bound::Positive, (1e4, 1e9), Paper] = 40.0e5, "mean (static) system pressure, P_0 >= P_p";
+    n       ["1", "accumulators", Kds, Bound::Closed(1.0, 5.0 / 3.0), (1.0, 5.0 / 3.0), Identified] = 1.4, "polytropic index of the accumulator gas (1 isothermal .. 5/3)";
 }
 
 impl Params {
@@ -221,6 +228,17 @@ impl Params {
                 ));
             }
             spec.bound.check(spec.name, value)?;
+            let (lo, hi) = spec.plausible;
+            if !(lo..=hi).contains(&value) {
+                return Err(KdsError::invalid_parameter(
+                    spec.name,
+                    value,
+                    format!(
+                        "is outside its plausible range [{lo:e}, {hi:e}] {} ({})",
+                        spec.unit, spec.description
+                    ),
+                ));
+            }
         }
         if suspension == Suspension::Kds {
             if self.d >= self.D {

@@ -316,6 +316,11 @@ impl PyParameterSpec {
     fn bound(&self) -> String {
         self.spec.bound.describe()
     }
+    /// The physically plausible range (lo, hi), SI: values outside it are refused.
+    #[getter]
+    fn plausible(&self) -> (f64, f64) {
+        self.spec.plausible
+    }
     /// "paper" (the paper's list) or "identified" (chosen to reproduce its published modes).
     #[getter]
     fn provenance(&self) -> &'static str {
