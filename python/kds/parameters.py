@@ -3,9 +3,10 @@
 Each :class:`ParameterSpec` carries the MODEL.md symbol in ASCII, the SI unit, the TOML section,
 which vehicle reads it, the sign rule (``bound``) and the physically plausible range
 (``plausible``: wide enough for any road vehicle, narrow enough to refuse absurd magnitudes such
-as 1e-300 kg that would overflow the derived matrices), the preset value and where that value comes from
-("paper": the paper's parameter list; "identified": not given by the paper, identified so that
-the model reproduces the paper's published natural frequencies and damping ratios).
+as 1e-300 kg that would overflow the derived matrices), the preset value and where that value
+comes from ("paper": the paper's parameter list; "identified": not given by the paper,
+identified so that the model reproduces the paper's published natural frequencies and damping
+ratios).
 
 >>> from kds.parameters import PARAMETERS
 >>> PARAMETERS["m_s"].unit, PARAMETERS["m_s"].paper_value
