@@ -1,14 +1,25 @@
-"""The ``kds`` command line."""
+"""The ``kds`` command line: the common jobs on the paper preset or a vehicle TOML file.
+
+A user error (a bad option, a missing or unreadable file, a refused parameter) prints one line
+``kds: error: ...`` and exits with status 2; Ctrl-C exits with 130. Output files are checked
+for writability before any computation starts.
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from kds.errors import KdsError
+from kds import __version__
+from kds.errors import InvalidInputError, KdsError
+from kds.simulation import DYNAMICS
+from kds.simulation import METHODS as SIM_METHODS
 from kds.vehicle import SUSPENSIONS, Vehicle
 
 
@@ -95,6 +106,8 @@ def _modes(args: argparse.Namespace) -> int:
 def _ride(args: argparse.Namespace) -> int:
     from kds import ride
 
+    if args.plot:
+        _check_writable("--plot", Path(args.plot))
     weighting = None if args.weighting == "none" else args.weighting
     df = ride.rms_vs_speed(
         _vehicles(args),
@@ -102,7 +115,7 @@ def _ride(args: argparse.Namespace) -> int:
         args.speed,
         weighting,
         monte_carlo=args.seeds > 0,
-        seeds=max(args.seeds, 2),
+        seeds=args.seeds if args.seeds > 0 else 2,
         duration=args.duration,
         progress=args.seeds > 0,
     )
@@ -121,6 +134,9 @@ def _simulate(args: argparse.Namespace) -> int:
 
     scenario = getattr(scenarios, args.scenario)()
     vehicles = _vehicles(args)
+    csv_paths = _csv_paths(args.csv, [v.suspension for v in vehicles]) if args.csv else {}
+    for path in csv_paths.values():
+        _check_writable("--csv", path)
     results = simulate_batch(
         [(v, scenario) for v in vehicles],
         t_end=args.t_end,
@@ -138,18 +154,69 @@ def _simulate(args: argparse.Namespace) -> int:
         for message in r.warnings:
             print(f"  warning: {message}")
         if args.csv:
-            path = (
-                args.csv
-                if len(results) == 1
-                else args.csv.replace(".csv", f"_{vehicle.suspension}.csv")
-            )
+            path = csv_paths[vehicle.suspension]
             r.to_frame().to_csv(path)
             print(f"  wrote {path}")
     return 0
 
 
+def _csv_paths(csv: str, suspensions: list[str]) -> dict[str, Path]:
+    """One file per vehicle: FILE itself for one, FILE's stem + _<suspension> for several."""
+    path = Path(csv)
+    if len(suspensions) == 1:
+        return {suspensions[0]: path}
+    suffix = path.suffix or ".csv"
+    return {s: path.with_name(f"{path.stem}_{s}{suffix}") for s in suspensions}
+
+
+def _check_writable(option: str, path: Path) -> None:
+    """Refuse an output path that cannot be written, before the computation starts."""
+    folder = path.parent if str(path.parent) else Path(".")
+    if path.is_dir():
+        raise InvalidInputError.of(option, f"{path} is a folder, not a file")
+    if not folder.is_dir():
+        raise InvalidInputError.of(option, f"folder {folder} does not exist")
+    if not os.access(folder, os.W_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        raise InvalidInputError.of(option, f"{path} cannot be written (permission denied)")
+
+
+def _number(kind: str, test: Callable[[float], bool]) -> Callable[[str], float]:
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not (math.isfinite(value) and test(value)):
+            raise argparse.ArgumentTypeError(f"must be {kind}, got {text}")
+        return value
+
+    return parse
+
+
+_positive = _number("finite and > 0", lambda v: v > 0)
+
+
+def _count(minimum: int, exclude: tuple[int, ...] = ()) -> Callable[[str], int]:
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if value < minimum or value in exclude:
+            extra = f" and not {', '.join(map(str, exclude))}" if exclude else ""
+            raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}{extra}, got {value}")
+        return value
+
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="kds", description=__doc__)
+    parser = argparse.ArgumentParser(
+        prog="kds",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"kds {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     spectrum = sub.add_parser(
         "spectrum", help="eigenvalues of the linear model: f (Hz) and damping ratio"
@@ -166,7 +233,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     rep.add_argument("--toml", help="vehicle file (default: the paper preset)")
     rep.add_argument("--quick", action="store_true", help="fewer seeds, coarser landscape")
-    rep.add_argument("--jobs", type=int, help="worker threads (default: all cores)")
+    rep.add_argument(
+        "--jobs", type=_count(1), help="worker threads (default: all cores or RAYON_NUM_THREADS)"
+    )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(run=_reproduce)
     modes = sub.add_parser("modes", help="natural frequencies, damping ratios and mode shapes")
@@ -194,11 +263,18 @@ def build_parser() -> argparse.ArgumentParser:
         default=["A", "B", "C", "D"],
         help="ISO 8608 classes or paper names",
     )
-    ride.add_argument("--speed", nargs="+", type=float, default=[50, 60, 70, 80, 90], help="km/h")
-    ride.add_argument("--weighting", choices=("none", "Wk", "Wd"), default="Wk")
-    ride.add_argument("--seeds", type=int, default=0, help="Monte-Carlo seeds (0: spectral only)")
     ride.add_argument(
-        "--duration", type=float, default=10.0, help="Monte-Carlo record per seed (s)"
+        "--speed", nargs="+", type=_positive, default=[50, 60, 70, 80, 90], help="km/h"
+    )
+    ride.add_argument("--weighting", choices=("none", "Wk", "Wd"), default="Wk")
+    ride.add_argument(
+        "--seeds",
+        type=_count(0, exclude=(1,)),
+        default=0,
+        help="Monte-Carlo seeds, 0 (spectral only) or at least 2 (default: 0)",
+    )
+    ride.add_argument(
+        "--duration", type=_positive, default=10.0, help="Monte-Carlo record per seed (s)"
     )
     ride.add_argument("--plot", help="write the figure to this file")
     ride.set_defaults(run=_ride)
@@ -206,22 +282,26 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("scenario", choices=("fishhook", "slalom", "warp", "bump"))
     sim.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     sim.add_argument("--toml", help="vehicle file (default: the paper preset)")
-    sim.add_argument("--method", choices=("rk4", "adaptive", "exact"), default="rk4")
-    sim.add_argument("--dynamics", choices=("nonlinear", "linear"), default="nonlinear")
-    sim.add_argument("--t-end", type=float, default=None, help="end time (s)")
-    sim.add_argument("--dt", type=float, default=None, help="step (s)")
+    sim.add_argument("--method", choices=SIM_METHODS, default="rk4")
+    sim.add_argument("--dynamics", choices=DYNAMICS, default="nonlinear")
+    sim.add_argument("--t-end", type=_positive, default=None, help="end time (s)")
+    sim.add_argument("--dt", type=_positive, default=None, help="step (s)")
     sim.add_argument("--csv", help="write every channel to this CSV file")
     sim.set_defaults(run=_simulate)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; returns the exit status (0 ok, 2 user error, 130 interrupted)."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.run(args))
-    except KdsError as exc:
+    except (KdsError, OSError) as exc:
         print(f"kds: error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("kds: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

@@ -10,11 +10,16 @@ from __future__ import annotations
 
 import html
 import json
+import os
+import shutil
+import tempfile
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from tqdm import tqdm
 
 __all__ = ["Figure", "Table", "Section", "Report", "run_report"]
 
@@ -82,18 +87,57 @@ def run_report(
     preamble_html: str = "",
     progress: bool = True,
 ) -> Report:
-    """Run every section builder, then write the report into ``out_dir``."""
+    """Run every section builder, then write the report into ``out_dir``.
+
+    The report is built in a staging folder inside ``out_dir`` and published only when every
+    section is done: figures and tables first, ``summary.json`` and ``report.html`` last. An
+    interrupted run (an error, Ctrl-C) leaves an older report in ``out_dir`` as it was, never
+    an old ``report.html`` beside new figures. A folder that cannot be written fails at once,
+    before any computation.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    staging = Path(tempfile.mkdtemp(prefix=".kds-partial-", dir=out))
+    try:
+        sections = _build(title, builders, staging, preamble_html, progress)
+        files = _publish(staging, out)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return Report(out, out / "report.html", sections, files)
+
+
+def _publish(staging: Path, out: Path) -> list[Path]:
+    """Move a finished report from ``staging`` into ``out``; the page itself goes last."""
+    for stale in ("report.html", "summary.json"):
+        (out / stale).unlink(missing_ok=True)
+    files = []
+    for folder in ("figures", "tables"):
+        (out / folder).mkdir(exist_ok=True)
+        for src in sorted((staging / folder).iterdir()):
+            os.replace(src, out / folder / src.name)
+            files.append(out / folder / src.name)
+    for name in ("summary.json", "report.html"):
+        os.replace(staging / name, out / name)
+        files.append(out / name)
+    return files
+
+
+def _build(
+    title: str,
+    builders: Sequence[SectionBuilder],
+    out: Path,
+    preamble_html: str,
+    progress: bool,
+) -> list[Section]:
+    """Run the builders and write the whole report into ``out`` (the staging folder)."""
     import matplotlib
 
-    matplotlib.use("Agg")
+    matplotlib.use("Agg")  # before pyplot is imported: no display is needed or wanted
     import matplotlib.pyplot as plt
-    from tqdm import tqdm
 
-    out = Path(out_dir)
-    (out / "figures").mkdir(parents=True, exist_ok=True)
-    (out / "tables").mkdir(parents=True, exist_ok=True)
+    (out / "figures").mkdir()
+    (out / "tables").mkdir()
     sections: list[Section] = []
-    files: list[Path] = []
     bar = tqdm(builders, desc="kds reproduce", unit="section", disable=not progress)
     for build in bar:
         bar.set_postfix_str(getattr(build, "__name__", ""))
@@ -103,15 +147,11 @@ def run_report(
             path = out / "figures" / f"{fig.name}.png"
             fig.figure.savefig(path, dpi=110, bbox_inches="tight")
             plt.close(fig.figure)
-            files.append(path)
         for table in section.tables:
-            path = out / "tables" / f"{table.name}.csv"
-            table.frame.to_csv(path, index=table.index)
-            files.append(path)
+            table.frame.to_csv(out / "tables" / f"{table.name}.csv", index=table.index)
         section.seconds = time.perf_counter() - t0
         sections.append(section)
-    summary = out / "summary.json"
-    summary.write_text(
+    (out / "summary.json").write_text(
         json.dumps(
             {
                 s.key: {"title": s.title, "seconds": s.seconds, "numbers": s.numbers}
@@ -121,11 +161,8 @@ def run_report(
             default=float,
         )
     )
-    files.append(summary)
-    html_path = out / "report.html"
-    html_path.write_text(_render(title, preamble_html, sections), encoding="utf-8")
-    files.append(html_path)
-    return Report(out, html_path, sections, files)
+    (out / "report.html").write_text(_render(title, preamble_html, sections), encoding="utf-8")
+    return sections
 
 
 _STYLE = """
