@@ -1,6 +1,9 @@
-//! Criterion benches of the model kernels: one nonlinear RHS and one RK4 step of the VKDS.
+//! Criterion benches of the model kernels: one nonlinear RHS of the VKDS, 100 RK4 steps of it
+//! through the product's integrator (`integrate::simulate`), and the derived channels of a
+//! recorded second.
 use criterion::{criterion_group, criterion_main, Criterion};
-use kds::integrate::rk4_step;
+use kds::integrate::{simulate, Dynamics, Method, SimOptions};
+use kds::signal::InputSignal;
 use kds::{Model, Params, Suspension};
 use std::hint::black_box;
 
@@ -14,8 +17,21 @@ fn model_kernels(c: &mut Criterion) {
     c.bench_function("rhs_vkds", |b| {
         b.iter(|| model.rhs(black_box(&x), black_box(&u), &mut dx))
     });
-    c.bench_function("rk4_step_vkds", |b| {
-        b.iter(|| rk4_step(&model, 0.0, 1e-4, black_box(&mut x), &|_| u))
+    let mut values = vec![0.0; 10];
+    values[4] = 3000.0;
+    values[9] = 3000.0;
+    let input = InputSignal::new(vec![0.0, 1.0], values).expect("valid signal");
+    let mut opts = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.01, 0.01);
+    opts.dt = Some(1e-4);
+    opts.x0 = Some(x.clone());
+    c.bench_function("rk4_100_steps_vkds", |b| {
+        b.iter(|| simulate(&model, black_box(&input), &opts).expect("runs"))
+    });
+    let mut second = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 1.0, 1e-3);
+    second.dt = Some(1e-4);
+    let run = simulate(&model, &input, &second).expect("runs");
+    c.bench_function("channels_vkds_1001_samples", |b| {
+        b.iter(|| run.channels(black_box(&model)))
     });
 }
 

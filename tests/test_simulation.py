@@ -163,8 +163,8 @@ def test_roll_moments_balance_quasi_statically(vkds):
 
 def test_dt_over_the_stability_limit_is_refused(vkds):
     limit = kds.simulation.rk4_stability_limit(vkds)
-    assert 2.5e-4 < limit["dt_max"] < 2.8e-4
-    assert abs(limit["fastest_hz"] - 1700) < 20
+    assert 2.5e-4 < limit.dt_max < 2.8e-4
+    assert abs(limit.fastest_hz - 1700) < 20
     with pytest.raises(
         kds.IntegrationError, match=r"exceeds the RK4 stability limit 2\.6.*1\.70 kHz"
     ) as e:
@@ -184,19 +184,7 @@ def test_nan_input_is_refused(vkds):
     values[4, 2] = np.inf
     with pytest.raises(kds.InvalidInputError, match="z_gC"):
         kds._core.simulate_one(
-            vkds.core,
-            t,
-            values,
-            method="rk4",
-            dynamics="nonlinear",
-            t_end=1.0,
-            dt=1e-4,
-            sample_dt=1e-3,
-            rtol=1e-6,
-            atol=None,
-            max_steps=10**6,
-            energy=False,
-            x0=None,
+            vkds.core, t, values, kds._core.SimOptions(t_end=1.0, dt=1e-4, max_steps=10**6)
         )
 
 

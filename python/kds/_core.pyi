@@ -134,32 +134,147 @@ def ride_slowest_decay_time(model: Model) -> float: ...
 
 # ---- time-domain simulation (rust/src/python/simulate.rs) -------------------------------------
 
-def simulate_one(
-    model: Model,
-    times: _F64,
-    values: npt.NDArray[np.float64],
-    *,
-    method: str,
-    dynamics: str,
-    t_end: float,
-    dt: float | None,
-    sample_dt: float,
-    rtol: float,
-    atol: _F64 | None,
-    max_steps: int,
-    energy: bool,
-    x0: _F64 | None,
-) -> dict[str, Any]: ...
+METHODS: list[str]
+DYNAMICS: list[str]
+DEFAULT_MAX_STEPS: int
+DEFAULT_SAMPLE_DT: float
+DEFAULT_RTOL: float
+RK4_STEPS: list[float]
+GRAVITY: float
+ENERGY_CHANNELS: list[str]
+
+@final
+class SimOptions:
+    def __new__(
+        cls,
+        method: str = "rk4",
+        dynamics: str = "nonlinear",
+        t_end: float | None = None,
+        dt: float | None = None,
+        sample_dt: float = ...,
+        rtol: float = ...,
+        atol: list[float] | None = None,
+        max_steps: int = ...,
+        energy: bool = False,
+        x0: list[float] | None = None,
+    ) -> SimOptions: ...
+    @property
+    def method(self) -> str: ...
+    @property
+    def dynamics(self) -> str: ...
+    @property
+    def t_end(self) -> float | None: ...
+    @property
+    def dt(self) -> float | None: ...
+    @property
+    def sample_dt(self) -> float: ...
+    @property
+    def rtol(self) -> float: ...
+    @property
+    def atol(self) -> _F64 | None: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def energy(self) -> bool: ...
+    @property
+    def x0(self) -> _F64 | None: ...
+    def __reduce__(
+        self,
+    ) -> tuple[
+        type[SimOptions],
+        tuple[
+            str,
+            str,
+            float | None,
+            float | None,
+            float,
+            float,
+            list[float] | None,
+            int,
+            bool,
+            list[float] | None,
+        ],
+    ]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class StabilityLimit:
+    def __new__(cls, dt_max: float, fastest_hz: float, eigenvalue: complex) -> StabilityLimit: ...
+    @property
+    def dt_max(self) -> float: ...
+    @property
+    def fastest_hz(self) -> float: ...
+    @property
+    def eigenvalue(self) -> complex: ...
+    def __reduce__(self) -> tuple[type[StabilityLimit], tuple[float, float, complex]]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+_EnergyArrays = tuple[_F64, _F64, _F64, _F64]
+_Stats = tuple[int, int, int, float, float]
+
+@final
+class Trajectory:
+    def __new__(
+        cls,
+        model: Model,
+        t: _F64,
+        states: _F64,
+        derivatives: _F64,
+        inputs: _F64,
+        input_rates: _F64,
+        energy: _EnergyArrays | None,
+        warnings: list[tuple[float, str]],
+        stats: _Stats,
+        stability: StabilityLimit | None,
+    ) -> Trajectory: ...
+    @property
+    def t(self) -> _F64: ...
+    @property
+    def states(self) -> _F64: ...
+    @property
+    def derivatives(self) -> _F64: ...
+    @property
+    def inputs(self) -> _F64: ...
+    @property
+    def input_rates(self) -> _F64: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def energy(self) -> dict[str, _F64] | None: ...
+    @property
+    def warnings(self) -> list[tuple[float, str]]: ...
+    @property
+    def stats(self) -> dict[str, float]: ...
+    @property
+    def stability(self) -> StabilityLimit | None: ...
+    @property
+    def channel_names(self) -> list[str]: ...
+    def channels(self) -> dict[str, _F64]: ...
+    def __len__(self) -> int: ...
+    def __reduce__(
+        self,
+    ) -> tuple[
+        type[Trajectory],
+        tuple[
+            Model,
+            _F64,
+            _F64,
+            _F64,
+            _F64,
+            _F64,
+            _EnergyArrays | None,
+            list[tuple[float, str]],
+            _Stats,
+            StabilityLimit | None,
+        ],
+    ]: ...
+
+def simulate_one(model: Model, times: _F64, values: _F64, options: SimOptions) -> Trajectory: ...
 def simulate_batch(
-    jobs: list[Any],
-    *,
-    method: str,
-    dynamics: str,
-    dt: float | None,
-    sample_dt: float,
-    rtol: float,
-    atol: _F64 | None,
-    max_steps: int,
-    energy: bool,
-) -> list[dict[str, Any]]: ...
-def rk4_limit(model: Model) -> dict[str, float]: ...
+    jobs: list[tuple[Model, _F64, _F64, float]],
+    options: SimOptions,
+    threads: int | None = None,
+) -> list[Trajectory | tuple[int, Exception]]: ...
+def rk4_limit(model: Model) -> StabilityLimit: ...
+def default_dt(model: Model, sample_dt: float = ...) -> float: ...
+def channel_names(suspension: str) -> list[str]: ...

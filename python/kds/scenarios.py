@@ -20,27 +20,31 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
+from kds import _core
+from kds._typing import VehicleLike
+from kds._validation import choice, positive
 from kds.errors import InvalidInputError
-
-if TYPE_CHECKING:
-    from kds._typing import VehicleLike as Vehicle
 
 __all__ = ["G", "Scenario", "bump", "fishhook", "from_series", "slalom", "warp"]
 
-#: Standard gravity (m/s²).
-G = 9.80665
+#: Standard gravity (m/s²), the core's.
+G: float = _core.GRAVITY
 
 #: Default spacing of sampled inputs (s).
 INPUT_DT = 1e-3
 
+_Array = npt.NDArray[np.float64]
+
 
 @dataclass(frozen=True)
 class Scenario:
-    """A named input history generator.
+    """A named input history, as plain data: its kind, duration and parameters. The inputs are
+    built from them by module-level functions (one per kind), so a scenario pickles.
 
     Attributes
     ----------
@@ -50,34 +54,39 @@ class Scenario:
         Default simulated time (s).
     parameters : Mapping
         The numbers that define it (SI, speed in km/h), for labels and records.
+    kind : str
+        Which builder makes its inputs (the name unless a series was given another).
+    data : Mapping
+        What the builder needs beyond ``parameters`` (sample spacing, a series' arrays).
     """
 
     name: str
     duration: float
     parameters: Mapping[str, Any]
-    _build: Callable[[Vehicle, float], tuple[np.ndarray, np.ndarray]] = field(repr=False)
-    _lateral: Callable[[np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+    kind: str = ""
+    data: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
-    def inputs(self, vehicle: Vehicle, t_end: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def inputs(
+        self, vehicle: VehicleLike, t_end: float | None = None
+    ) -> tuple[_Array, _Array]:
         """Sample times (s) and inputs (n × 5: z_gA..z_gD in m, M_x in N m) covering
         ``[0, t_end]`` (default: the scenario's duration) for ``vehicle``."""
-        t_end = self.duration if t_end is None else float(t_end)
-        if not (math.isfinite(t_end) and t_end > 0):
-            raise InvalidInputError(f"t_end must be finite and > 0 s, got {t_end}")
-        t, u = self._build(vehicle, t_end)
+        end = self.duration if t_end is None else positive("t_end", t_end, "s")
+        t, u = _BUILDERS[self.kind or self.name](self, vehicle, end)
         return np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(u, dtype=float)
 
-    def lateral_acceleration(self, t: np.ndarray) -> np.ndarray:
+    def lateral_acceleration(self, t: npt.ArrayLike) -> _Array:
         """The equivalent lateral acceleration a_y(t) (m/s²) of a manoeuvre (0 for roads)."""
-        t = np.asarray(t, dtype=float)
-        return self._lateral(t) if self._lateral is not None else np.zeros_like(t)
+        times = np.asarray(t, dtype=float)
+        lateral = _LATERAL.get(self.kind or self.name)
+        return lateral(self, times) if lateral is not None else np.zeros_like(times)
 
     def __str__(self) -> str:
         args = ", ".join(f"{k}={v}" for k, v in self.parameters.items())
         return f"{self.name}({args})"
 
 
-def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> np.ndarray:
+def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> _Array:
     """A uniform grid on [0, t_end] with the given break points added (kinks stay kinks)."""
     n = math.ceil(t_end / dt - 1e-9)
     t = np.arange(n + 1) * dt
@@ -86,7 +95,7 @@ def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> np.ndarray:
     return np.unique(np.concatenate([t, extra])) if extra else t
 
 
-def _moment_inputs(t: np.ndarray, a_y: np.ndarray, vehicle: Vehicle) -> np.ndarray:
+def _moment_inputs(t: _Array, a_y: _Array, vehicle: VehicleLike) -> _Array:
     u = np.zeros((t.size, 5))
     u[:, 4] = vehicle.params["m_s"] * vehicle.params["h"] * a_y
     return u
@@ -94,8 +103,28 @@ def _moment_inputs(t: np.ndarray, a_y: np.ndarray, vehicle: Vehicle) -> np.ndarr
 
 def _check_positive(**values: float) -> None:
     for name, value in values.items():
-        if not (math.isfinite(value) and value > 0):
-            raise InvalidInputError(f"{name} must be finite and > 0, got {value}")
+        positive(name, value)
+
+
+# ---- fishhook --------------------------------------------------------------------------------
+
+_FISHHOOK_BREAKS = ("t_start", "t_peak", "t_hold", "t_reverse", "t_release", "t_zero")
+
+
+def _fishhook_breaks(s: Scenario) -> list[float]:
+    return [0.0, *(float(s.parameters[k]) for k in _FISHHOOK_BREAKS)]
+
+
+def _fishhook_lateral(s: Scenario, t: _Array) -> _Array:
+    a = float(s.parameters["amplitude"])
+    levels = [0.0, 0.0, a, a, -a, -a, 0.0]
+    return np.asarray(np.interp(t, _fishhook_breaks(s), levels), dtype=float)
+
+
+def _fishhook_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Array, _Array]:
+    # Exactly piecewise linear: the break points are the samples.
+    t = np.array(sorted({*[b for b in _fishhook_breaks(s) if b < t_end], t_end}))
+    return t, _moment_inputs(t, _fishhook_lateral(s, t), vehicle)
 
 
 def fishhook(
@@ -124,18 +153,10 @@ def fishhook(
     """
     breaks = [0.0, t_start, t_peak, t_hold, t_reverse, t_release, t_zero]
     if any(not math.isfinite(b) for b in breaks) or np.any(np.diff(breaks) <= 0):
-        raise InvalidInputError(f"fishhook break points must increase from 0 s, got {breaks}")
+        raise InvalidInputError.of(
+            "fishhook break points", f"must increase from 0 s, got {breaks}"
+        )
     _check_positive(duration=duration)
-    levels = [0.0, 0.0, amplitude, amplitude, -amplitude, -amplitude, 0.0]
-
-    def lateral(t: np.ndarray) -> np.ndarray:
-        return np.interp(t, breaks, levels)
-
-    def build(vehicle: Vehicle, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-        # Exactly piecewise linear: the break points are the samples.
-        t = np.array(sorted({*[b for b in breaks if b < t_end], t_end}))
-        return t, _moment_inputs(t, lateral(t), vehicle)
-
     params = {
         "amplitude": amplitude,
         "t_start": t_start,
@@ -146,7 +167,26 @@ def fishhook(
         "t_zero": t_zero,
         "duration": duration,
     }
-    return Scenario("fishhook", duration, params, build, lateral)
+    return Scenario("fishhook", duration, params, "fishhook")
+
+
+# ---- slalom ----------------------------------------------------------------------------------
+
+
+def _slalom_lateral(s: Scenario, t: _Array) -> _Array:
+    p = s.parameters
+    t_start, f = float(p["t_start"]), float(p["frequency"])
+    t_stop = t_start + float(p["cycles"]) / f
+    on = (t >= t_start) & (t <= t_stop)
+    return np.where(on, float(p["amplitude"]) * np.sin(2 * np.pi * f * (t - t_start)), 0.0)
+
+
+def _slalom_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Array, _Array]:
+    p = s.parameters
+    t_start = float(p["t_start"])
+    t_stop = t_start + float(p["cycles"]) / float(p["frequency"])
+    t = _grid(t_end, float(s.data["sample_dt"]), (t_start, t_stop))
+    return t, _moment_inputs(t, _slalom_lateral(s, t), vehicle)
 
 
 def slalom(
@@ -176,16 +216,6 @@ def slalom(
         Spacing (s) of the samples the inputs are interpolated between.
     """
     _check_positive(frequency=frequency, cycles=cycles, duration=duration, sample_dt=sample_dt)
-    t_stop = t_start + cycles / frequency
-
-    def lateral(t: np.ndarray) -> np.ndarray:
-        on = (t >= t_start) & (t <= t_stop)
-        return np.where(on, amplitude * np.sin(2 * np.pi * frequency * (t - t_start)), 0.0)
-
-    def build(vehicle: Vehicle, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-        t = _grid(t_end, sample_dt, (t_start, t_stop))
-        return t, _moment_inputs(t, lateral(t), vehicle)
-
     params = {
         "amplitude": amplitude,
         "frequency": frequency,
@@ -193,7 +223,21 @@ def slalom(
         "t_start": t_start,
         "duration": duration,
     }
-    return Scenario("slalom", duration, params, build, lateral)
+    return Scenario("slalom", duration, params, "slalom", {"sample_dt": sample_dt})
+
+
+# ---- warp ------------------------------------------------------------------------------------
+
+_WARP_SIGNS = (1.0, -1.0, -1.0, 1.0)
+
+
+def _warp_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Array, _Array]:
+    p = s.parameters
+    t = _grid(t_end, float(s.data["sample_dt"]))
+    u = np.zeros((t.size, 5))
+    wave = float(p["amplitude"]) * np.sin(2 * np.pi * float(p["frequency"]) * t)
+    u[:, :4] = wave[:, None] * np.array(_WARP_SIGNS)
+    return t, u
 
 
 def warp(
@@ -205,20 +249,29 @@ def warp(
     """Road warp (the paper's eq. 27): z_gi = A_i sin(2π f t) with
     A_A = −A_B = −A_C = A_D = amplitude (m), f in Hz."""
     _check_positive(frequency=frequency, duration=duration, sample_dt=sample_dt)
-    signs = np.array([1.0, -1.0, -1.0, 1.0])
+    params = {"amplitude": amplitude, "frequency": frequency, "duration": duration}
+    return Scenario("warp", duration, params, "warp", {"sample_dt": sample_dt})
 
-    def build(vehicle: Vehicle, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-        t = _grid(t_end, sample_dt)
-        u = np.zeros((t.size, 5))
-        u[:, :4] = amplitude * np.sin(2 * np.pi * frequency * t)[:, None] * signs
-        return t, u
 
-    return Scenario(
-        "warp",
-        duration,
-        {"amplitude": amplitude, "frequency": frequency, "duration": duration},
-        build,
-    )
+# ---- bump ------------------------------------------------------------------------------------
+
+
+def _bump_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Array, _Array]:
+    p = s.parameters
+    height, length = float(p["height"]), float(p["length"])
+    v = float(p["speed_kmh"]) / 3.6
+    t_start = float(p["t_start"])
+    delay = (vehicle.params["a"] + vehicle.params["b"]) / v
+    starts = (t_start, t_start + delay)
+    breaks = [x for t0 in starts for x in (t0, t0 + length / v)]
+    t = _grid(t_end, float(s.data["sample_dt"]), breaks)
+    u = np.zeros((t.size, 5))
+    wheels = [0, 2] if p["side"] == "left" else [0, 1, 2, 3]
+    for i in wheels:
+        travelled = v * (t - (starts[0] if i < 2 else starts[1]))
+        on = (travelled >= 0) & (travelled <= length)
+        u[:, i] = np.where(on, 0.5 * height * (1 - np.cos(2 * np.pi * travelled / length)), 0.0)
+    return t, u
 
 
 def bump(
@@ -251,29 +304,10 @@ def bump(
     sample_dt : float
         Spacing (s) of the input samples.
     """
-    if side not in ("left", "both"):
-        raise InvalidInputError(f"side must be 'left' or 'both', got {side!r}")
+    choice("side", side, ("left", "both"))
     _check_positive(
         height=height, length=length, speed_kmh=speed_kmh, duration=duration, sample_dt=sample_dt
     )
-    v = speed_kmh / 3.6
-    wheels = [0, 2] if side == "left" else [0, 1, 2, 3]
-
-    def profile(t: np.ndarray, t0: float) -> np.ndarray:
-        s = v * (t - t0)
-        on = (s >= 0) & (s <= length)
-        return np.where(on, 0.5 * height * (1 - np.cos(2 * np.pi * s / length)), 0.0)
-
-    def build(vehicle: Vehicle, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-        delay = (vehicle.params["a"] + vehicle.params["b"]) / v
-        starts = (t_start, t_start + delay)
-        breaks = [x for t0 in starts for x in (t0, t0 + length / v)]
-        t = _grid(t_end, sample_dt, breaks)
-        u = np.zeros((t.size, 5))
-        for i in wheels:
-            u[:, i] = profile(t, starts[0] if i < 2 else starts[1])
-        return t, u
-
     params = {
         "height": height,
         "length": length,
@@ -282,14 +316,88 @@ def bump(
         "side": side,
         "duration": duration,
     }
-    return Scenario("bump", duration, params, build)
+    return Scenario("bump", duration, params, "bump", {"sample_dt": sample_dt})
+
+
+# ---- series ----------------------------------------------------------------------------------
+
+
+def _series_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Array, _Array]:
+    t, t_last = s.data["t"], float(s.parameters["t_last"])
+    if t_end > t_last * (1 + 1e-12):
+        raise InvalidInputError.of(
+            "from_series", f"the series ends at {t_last} s, before t_end = {t_end} s"
+        )
+    u = np.zeros((t.size, 5))
+    u[:, :4] = s.data["road"]
+    if s.data["lateral_acceleration"] is not None:
+        u[:, 4] = vehicle.params["m_s"] * vehicle.params["h"] * s.data["lateral_acceleration"]
+    elif s.data["roll_moment"] is not None:
+        u[:, 4] = s.data["roll_moment"]
+    return np.array(t, copy=True), u
+
+
+def _series_lateral(s: Scenario, t: _Array) -> _Array:
+    a_y = s.data["lateral_acceleration"]
+    if a_y is None:
+        return np.zeros_like(t)
+    return np.asarray(np.interp(t, s.data["t"], a_y), dtype=float)
+
+
+def _series_times(t: Sequence[float] | _Array) -> _Array:
+    times = np.asarray(t, dtype=float).ravel()
+    if times.size < 2:
+        raise InvalidInputError.of("from_series", f"needs at least 2 samples, got {times.size}")
+    if not np.all(np.isfinite(times)):
+        raise InvalidInputError.of("from_series", "times must be finite")
+    if np.any(np.diff(times) <= 0):
+        k = int(np.argmax(np.diff(times) <= 0)) + 1
+        raise InvalidInputError.of(
+            "from_series",
+            f"times must increase strictly, got {times[k]} after {times[k - 1]} at index {k}",
+        )
+    if times[0] > 0:
+        raise InvalidInputError.of(
+            "from_series", f"times must start at or before 0 s, got {times[0]}"
+        )
+    if times[-1] <= 0:
+        raise InvalidInputError.of(
+            "from_series", f"series ends at {times[-1]} s, nothing to simulate"
+        )
+    return times
+
+
+def _series_road(
+    road: _Array | Mapping[str, Sequence[float]] | None, column: Callable[[Any, str], _Array], n: int
+) -> _Array:
+    z = np.zeros((n, 4))
+    if road is None:
+        return z
+    if isinstance(road, Mapping):
+        unknown = set(road) - set("ABCD")
+        if unknown:
+            raise InvalidInputError.of(
+                "from_series", f"road wheels are A, B, C, D, got {sorted(unknown)}"
+            )
+        for i, wheel in enumerate("ABCD"):
+            if wheel in road:
+                z[:, i] = column(road[wheel], f"road {wheel}")
+        return z
+    r = np.asarray(road, dtype=float)
+    if r.shape != (n, 4):
+        raise InvalidInputError.of(
+            "from_series", f"road must have shape ({n}, 4), got {r.shape}"
+        )
+    for i, wheel in enumerate("ABCD"):
+        z[:, i] = column(r[:, i], f"road {wheel}")
+    return z
 
 
 def from_series(
-    t: Sequence[float] | np.ndarray,
-    lateral_acceleration: Sequence[float] | np.ndarray | None = None,
-    road: np.ndarray | Mapping[str, Sequence[float]] | None = None,
-    roll_moment: Sequence[float] | np.ndarray | None = None,
+    t: Sequence[float] | _Array,
+    lateral_acceleration: Sequence[float] | _Array | None = None,
+    road: _Array | Mapping[str, Sequence[float]] | None = None,
+    roll_moment: Sequence[float] | _Array | None = None,
     name: str = "series",
 ) -> Scenario:
     """A scenario from measured or synthesized series, interpolated linearly.
@@ -313,73 +421,52 @@ def from_series(
     InvalidInputError
         Non-finite values, non-increasing or too short time, mismatched lengths, nothing given.
     """
-    t = np.asarray(t, dtype=float).ravel()
-    if t.size < 2:
-        raise InvalidInputError(f"from_series needs at least 2 samples, got {t.size}")
-    if not np.all(np.isfinite(t)):
-        raise InvalidInputError("from_series: times must be finite")
-    if np.any(np.diff(t) <= 0):
-        k = int(np.argmax(np.diff(t) <= 0)) + 1
-        raise InvalidInputError(
-            f"from_series: times must increase strictly, got {t[k]} after {t[k - 1]} at index {k}"
-        )
-    if t[0] > 0:
-        raise InvalidInputError(f"from_series: times must start at or before 0 s, got {t[0]}")
-    if t[-1] <= 0:
-        raise InvalidInputError(f"from_series: series ends at {t[-1]} s, nothing to simulate")
+    times = _series_times(t)
     if lateral_acceleration is None and road is None and roll_moment is None:
-        raise InvalidInputError("from_series needs lateral_acceleration, roll_moment or road")
+        raise InvalidInputError.of("from_series", "needs lateral_acceleration, roll_moment or road")
     if lateral_acceleration is not None and roll_moment is not None:
-        raise InvalidInputError("give lateral_acceleration or roll_moment, not both")
+        raise InvalidInputError.of(
+            "from_series", "give lateral_acceleration or roll_moment, not both"
+        )
 
-    def column(values: Any, what: str) -> np.ndarray:
+    def column(values: Any, what: str) -> _Array:
         a = np.asarray(values, dtype=float).ravel()
-        if a.size != t.size:
-            raise InvalidInputError(f"from_series: {what} has {a.size} samples, t has {t.size}")
+        if a.size != times.size:
+            raise InvalidInputError.of(
+                "from_series", f"{what} has {a.size} samples, t has {times.size}"
+            )
         if not np.all(np.isfinite(a)):
             k = int(np.argmax(~np.isfinite(a)))
-            raise InvalidInputError(f"from_series: {what} is not finite at t = {t[k]} s")
+            raise InvalidInputError.of("from_series", f"{what} is not finite at t = {times[k]} s")
         return a
 
-    z = np.zeros((t.size, 4))
-    if road is not None:
-        if isinstance(road, Mapping):
-            unknown = set(road) - set("ABCD")
-            if unknown:
-                raise InvalidInputError(
-                    f"from_series: road wheels are A, B, C, D, got {sorted(unknown)}"
-                )
-            for i, wheel in enumerate("ABCD"):
-                if wheel in road:
-                    z[:, i] = column(road[wheel], f"road {wheel}")
-        else:
-            r = np.asarray(road, dtype=float)
-            if r.shape != (t.size, 4):
-                raise InvalidInputError(
-                    f"from_series: road must have shape ({t.size}, 4), got {r.shape}"
-                )
-            for i, wheel in enumerate("ABCD"):
-                z[:, i] = column(r[:, i], f"road {wheel}")
-    a_y = (
-        column(lateral_acceleration, "lateral_acceleration")
-        if lateral_acceleration is not None
-        else None
-    )
-    m_x = column(roll_moment, "roll_moment") if roll_moment is not None else None
-    t_last = float(t[-1])
+    data = {
+        "t": times,
+        "road": _series_road(road, column, times.size),
+        "lateral_acceleration": (
+            None
+            if lateral_acceleration is None
+            else column(lateral_acceleration, "lateral_acceleration")
+        ),
+        "roll_moment": None if roll_moment is None else column(roll_moment, "roll_moment"),
+    }
+    for array in data.values():
+        if array is not None:
+            array.setflags(write=False)
+    t_last = float(times[-1])
+    return Scenario(name, t_last, {"samples": times.size, "t_last": t_last}, "series", data)
 
-    def build(vehicle: Vehicle, t_end: float) -> tuple[np.ndarray, np.ndarray]:
-        if t_end > t_last * (1 + 1e-12):
-            raise InvalidInputError(
-                f"from_series: the series ends at {t_last} s, before t_end = {t_end} s"
-            )
-        u = np.zeros((t.size, 5))
-        u[:, :4] = z
-        if a_y is not None:
-            u[:, 4] = vehicle.params["m_s"] * vehicle.params["h"] * a_y
-        elif m_x is not None:
-            u[:, 4] = m_x
-        return t.copy(), u
 
-    lateral = (lambda s: np.interp(s, t, a_y)) if a_y is not None else None
-    return Scenario(name, t_last, {"samples": t.size, "t_last": t_last}, build, lateral)
+_Builder = Callable[[Scenario, VehicleLike, float], tuple[_Array, _Array]]
+_BUILDERS: dict[str, _Builder] = {
+    "fishhook": _fishhook_inputs,
+    "slalom": _slalom_inputs,
+    "warp": _warp_inputs,
+    "bump": _bump_inputs,
+    "series": _series_inputs,
+}
+_LATERAL: dict[str, Callable[[Scenario, _Array], _Array]] = {
+    "fishhook": _fishhook_lateral,
+    "slalom": _slalom_lateral,
+    "series": _series_lateral,
+}

@@ -43,31 +43,37 @@ restoring moment is negative when the roll is positive):
   force (spring + damper + bar) at station i: half the difference of the front and rear axle
   roll moments, i.e. the twisting moment the body carries between the axles.
 
-Inputs: ``M_x`` (N m), ``lateral_acceleration`` M_x / (m_s h) (m/s²). Every raw state is a
-channel too (``z_s``, ``phi_dot``, ``q_ft`` ...). With ``energy=True`` (nonlinear only):
+Inputs: ``M_x`` (N m), ``lateral_acceleration`` M_x / (m_s h) (m/s², NaN when h = 0). Every
+raw state is a channel too (``z_s``, ``phi_dot``, ``q_ft`` ...). With ``energy=True`` (nonlinear only):
 ``energy_stored``, ``work_input``, ``work_dissipated``, ``work_compressibility`` (J, integrated
 with the run's own integrator) and ``energy_residual`` = ΔE − W_in + W_diss + W_comp.
+
+The channels are derived by the core (``kds._core.Trajectory.channels``, on first use); this
+module only names, caches and tabulates them.
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Iterable, Iterator, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from kds import _core
+from kds._typing import VehicleLike
+from kds._validation import choice, integer, positive, threads as check_threads
 from kds.errors import InvalidInputError
-from kds.scenarios import G, Scenario
+from kds.scenarios import Scenario
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from kds._typing import VehicleLike as Vehicle
-
 __all__ = [
+    "DYNAMICS",
+    "METHODS",
+    "SAMPLE_DT",
     "SimResult",
     "SimulationWarning",
     "default_dt",
@@ -77,11 +83,16 @@ __all__ = [
     "simulate_batch",
 ]
 
-METHODS = ("rk4", "adaptive", "exact")
-DYNAMICS = ("nonlinear", "linear")
+#: The integrators (``method=``), from the core.
+METHODS: tuple[str, ...] = tuple(_core.METHODS)
+#: The equations integrated (``dynamics=``), from the core.
+DYNAMICS: tuple[str, ...] = tuple(_core.DYNAMICS)
 #: Default output spacing (s).
-SAMPLE_DT = 1e-3
-_STEPS = (1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 2e-5, 1e-5, 5e-6, 2.5e-6, 1e-6)
+SAMPLE_DT: float = _core.DEFAULT_SAMPLE_DT
+#: Default cap on the steps of one run.
+MAX_STEPS: int = _core.DEFAULT_MAX_STEPS
+
+_F64 = npt.NDArray[np.float64]
 
 
 class SimulationWarning(UserWarning):
@@ -89,37 +100,31 @@ class SimulationWarning(UserWarning):
     precharge)."""
 
 
-def rk4_stability_limit(vehicle: Vehicle) -> dict[str, float]:
+def rk4_stability_limit(vehicle: VehicleLike) -> _core.StabilityLimit:
     """The largest stable RK4 step of ``vehicle``'s linear model.
 
     Returns
     -------
-    dict
-        ``dt_max`` (s), ``fastest_hz`` (|λ|/2π of the limiting mode, Hz), ``eigenvalue_re``,
-        ``eigenvalue_im`` (1/s).
+    kds._core.StabilityLimit
+        ``dt_max`` (s), ``fastest_hz`` (|λ|/2π of the limiting mode, Hz), ``eigenvalue``
+        (complex, 1/s).
     """
-    return dict(_core.rk4_limit(vehicle.core))
+    return _core.rk4_limit(vehicle.core)
 
 
-def default_dt(vehicle: Vehicle, sample_dt: float = SAMPLE_DT) -> float:
-    """The RK4 step used when none is given: the largest of 1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4 ... s
-    at most half the stability limit that divides ``sample_dt`` (1e-4 s for the paper VKDS)."""
-    limit = rk4_stability_limit(vehicle)["dt_max"]
-    for step in _STEPS:
-        ratio = sample_dt / step
-        if step <= 0.5 * limit and abs(ratio - round(ratio)) < 1e-9 * ratio:
-            return step
-    raise InvalidInputError(
-        f"no default RK4 step for sample_dt = {sample_dt} s and stability limit {limit:.2e} s; "
-        "give dt"
-    )
+def default_dt(vehicle: VehicleLike, sample_dt: float = SAMPLE_DT) -> float:
+    """The RK4 step used when none is given: the largest of ``kds._core.RK4_STEPS`` (1e-3,
+    5e-4, 2.5e-4, 2e-4, 1e-4 ... s) at most half the stability limit that divides
+    ``sample_dt`` (1e-4 s for the paper VKDS)."""
+    return _core.default_dt(vehicle.core, positive("sample_dt", sample_dt, "s"))
 
 
 class SimResult:
     """A simulated history: ``.t`` (s) and channels by name (see the module docstring).
 
     ``result["roll"]`` is an array over ``result.t``; ``result.channels`` lists the names;
-    :meth:`to_frame` gives a pandas DataFrame indexed by time.
+    :meth:`to_frame` gives a pandas DataFrame indexed by time. Pickles (the core trajectory
+    travels, the derived channels are derived again on first use).
 
     Attributes
     ----------
@@ -134,54 +139,50 @@ class SimResult:
         Things that did not stop the run but matter (accumulator below precharge, with time).
     stats : dict
         steps, rejected, rhs_evaluations, dt_min, dt_max.
-    stability : dict or None
+    stability : kds._core.StabilityLimit or None
         The RK4 stability limit checked before a fixed-step run.
+    trajectory : kds._core.Trajectory
+        The core's record of the run.
     vehicle, scenario, method, dynamics
         What was run.
     """
 
     def __init__(
         self,
-        vehicle: Vehicle,
+        vehicle: VehicleLike,
         scenario: Scenario | None,
         method: str,
         dynamics: str,
-        raw: dict[str, Any],
+        trajectory: _core.Trajectory,
     ) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
         self.method = method
         self.dynamics = dynamics
-        self.t: np.ndarray = raw["t"]
-        self.states: np.ndarray = raw["states"]
-        self.derivatives: np.ndarray = raw["derivatives"]
-        self.inputs: np.ndarray = raw["inputs"]
-        self.input_rates: np.ndarray = raw["input_rates"]
-        self.state_names: list[str] = vehicle.state_names
-        self.stats: dict[str, float] = dict(raw["stats"])
-        self.stability: dict[str, float] | None = raw["stability"]
-        self.warnings: list[str] = [msg for _, msg in raw["warnings"]]
-        self.warning_times: list[float] = [t for t, _ in raw["warnings"]]
-        self._energy = raw.get("energy")
-        self._derived: dict[str, np.ndarray] | None = None
+        self.trajectory = trajectory
+        self.t: _F64 = trajectory.t
+        self.states: _F64 = trajectory.states
+        self.derivatives: _F64 = trajectory.derivatives
+        self.inputs: _F64 = trajectory.inputs
+        self.input_rates: _F64 = trajectory.input_rates
+        self.state_names: list[str] = trajectory.state_names
+        self.stats: dict[str, float] = trajectory.stats
+        self.stability: _core.StabilityLimit | None = trajectory.stability
+        raised = trajectory.warnings
+        self.warnings: list[str] = [msg for _, msg in raised]
+        self.warning_times: list[float] = [t for t, _ in raised]
+        self._derived: dict[str, _F64] | None = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = dict(self.__dict__)
+        state["_derived"] = None  # derived again on first use
+        return state
 
     @property
-    def _channels(self) -> dict[str, np.ndarray]:
-        # Derived on first use (vectorized over the samples), then cached read-only.
+    def _channels(self) -> dict[str, _F64]:
+        # Derived by the core on first use, then cached read-only.
         if self._derived is None:
-            ch = _derive(self.vehicle, self.states, self.derivatives, self.inputs)
-            if self._energy is not None:
-                stored = np.asarray(self._energy["stored"])
-                ch["energy_stored"] = stored
-                for key in ("work_input", "work_dissipated", "work_compressibility"):
-                    ch[key] = np.asarray(self._energy[key])
-                ch["energy_residual"] = (
-                    stored
-                    - stored[0]
-                    - ch["work_input"]
-                    + ch["work_dissipated"]
-                    + ch["work_compressibility"]
-                )
+            ch = self.trajectory.channels()
             for array in ch.values():
                 array.setflags(write=False)
             self._derived = ch
@@ -192,12 +193,12 @@ class SimResult:
         """Names of every channel."""
         return list(self._channels)
 
-    def __getitem__(self, name: str) -> np.ndarray:
+    def __getitem__(self, name: str) -> _F64:
         try:
             return self._channels[name]
         except KeyError:
             hint = ""
-            if self.vehicle.suspension == "conventional" and name in _HYDRAULIC:
+            if name in _KDS_ONLY and self.vehicle.suspension != "kds":
                 hint = " (a hydraulic channel: the conventional vehicle has no KDS circuits)"
             raise KeyError(
                 f"no channel {name!r}{hint}; available: {', '.join(self._channels)}"
@@ -210,7 +211,7 @@ class SimResult:
         return iter(self._channels)
 
     def __len__(self) -> int:
-        return self.t.size
+        return int(self.t.size)
 
     def __repr__(self) -> str:
         what = self.scenario.name if self.scenario is not None else "?"
@@ -228,105 +229,14 @@ class SimResult:
         return pd.DataFrame(data, index=pd.Index(self.t, name="t"))
 
 
-_HYDRAULIC = {
-    "stroke_front",
-    "stroke_rear",
-    "P_ft",
-    "P_fb",
-    "P_rt",
-    "P_rb",
-    "P_a1",
-    "P_a2",
-    "force_cylinder_front",
-    "force_cylinder_rear",
-    "M_h",
-    "q_ft",
-    "q_fb",
-    "q_rt",
-    "q_rb",
-    *(f"half_bar_torque_{s}" for s in "ABCD"),
-}
-
-
-def _derive(
-    vehicle: Vehicle, x: np.ndarray, dx: np.ndarray, u: np.ndarray
-) -> dict[str, np.ndarray]:
-    """Every derived channel, vectorized over the samples (one place for all of them)."""
-    p = vehicle.params
-    kds = vehicle.suspension == "kds"
-    nq = 11 if kds else 7
-    q, v, acc = x[:, :nq], x[:, nq : 2 * nq], dx[:, nq : 2 * nq]
-    sx = np.array([p["a"], p["a"], -p["b"], -p["b"]])
-    sy = np.array([p["t_f"], -p["t_f"], p["t_r"], -p["t_r"]])
-    k_s = np.array([p["k_sf"], p["k_sf"], p["k_sr"], p["k_sr"]])
-    c_s = np.array([p["c_sf"], p["c_sf"], p["c_sr"], p["c_sr"]])
-    delta = q[:, 3:7] - (q[:, [0]] + q[:, [1]] * sx + q[:, [2]] * sy)
-    delta_rate = v[:, 3:7] - (v[:, [0]] + v[:, [1]] * sx + v[:, [2]] * sy)
-    spring, damper = k_s * delta, c_s * delta_rate
-    ch: dict[str, np.ndarray] = {}
-    for name, i in (("bounce", 0), ("pitch", 1), ("roll", 2)):
-        ch[name] = q[:, i].copy()
-        ch[f"{name}_rate"] = v[:, i].copy()
-        ch[f"{name}_acc"] = acc[:, i].copy()
-    if kds:
-        l_1, l_2 = p["l_1"], p["l_2"]
-        k_h = np.array([p["K_h_f"], p["K_h_f"], p["K_h_r"], p["K_h_r"]])
-        tau = k_h * (delta / l_1 - q[:, 7:11])
-        bar = tau / l_1
-    else:
-        k_a = [p["eta_f"] ** 2 * p["k_arb_f"], p["eta_r"] ** 2 * p["k_arb_r"]]
-        bar = np.zeros_like(delta)
-        for axle in range(2):
-            w = k_a[axle] * (delta[:, 2 * axle] - delta[:, 2 * axle + 1])
-            bar[:, 2 * axle], bar[:, 2 * axle + 1] = w, -w
-    m_s, g = p["m_s"], G
-    static = np.array(
-        [m_s * g * p["b"] / (p["a"] + p["b"]) / 2 + p["m_uf"] * g] * 2
-        + [m_s * g * p["a"] / (p["a"] + p["b"]) / 2 + p["m_ur"] * g] * 2
-    )
-    tyre = p["k_t"] * (u[:, :4] - q[:, 3:7])
-    for i, s in enumerate("ABCD"):
-        ch[f"deflection_{s}"] = delta[:, i]
-        ch[f"deflection_rate_{s}"] = delta_rate[:, i]
-        ch[f"spring_force_{s}"] = spring[:, i]
-        ch[f"damper_force_{s}"] = damper[:, i]
-        ch[f"bar_force_{s}"] = bar[:, i]
-        ch[f"tyre_force_{s}"] = tyre[:, i]
-        ch[f"tyre_load_ratio_{s}"] = tyre[:, i] / static[i]
-        ch[f"z_g_{s}"] = u[:, i].copy()
-    total = spring + damper + bar
-    ch["M_spring"] = spring @ sy
-    ch["M_damper"] = damper @ sy
-    ch["M_bar"] = bar @ sy
-    ch["warp_moment"] = 0.5 * (
-        p["t_f"] * (total[:, 0] - total[:, 1]) - p["t_r"] * (total[:, 2] - total[:, 3])
-    )
-    ch["M_x"] = u[:, 4].copy()
-    ch["lateral_acceleration"] = (
-        u[:, 4] / (m_s * p["h"]) if p["h"] != 0 else np.full(len(u), np.nan)
-    )
-    if kds:
-        for i, s in enumerate("ABCD"):
-            ch[f"half_bar_torque_{s}"] = tau[:, i]
-        h = 2 * nq
-        names = ("P_ft", "P_fb", "P_rt", "P_rb", "P_a1", "P_a2")
-        for k, name in enumerate(names):
-            ch[name] = x[:, h + k].copy()
-        ch["stroke_front"] = l_2 * (q[:, 7] - q[:, 8])
-        ch["stroke_rear"] = l_2 * (q[:, 9] - q[:, 10])
-        hc = vehicle.hydraulic_constants()
-        a_t, a_b, p_0 = hc["area_top"], hc["area_bottom"], p["P_0"]
-        f_f = (ch["P_ft"] - p_0) * a_t - (ch["P_fb"] - p_0) * a_b
-        f_r = (ch["P_rt"] - p_0) * a_t - (ch["P_rb"] - p_0) * a_b
-        ch["force_cylinder_front"], ch["force_cylinder_rear"] = f_f, f_r
-        ch["M_h"] = 2 * (l_2 / l_1) * (p["t_f"] * f_f + p["t_r"] * f_r)
-    for k, name in enumerate(vehicle.state_names):
-        ch.setdefault(name, x[:, k].copy())
-    return ch
+#: Channels only a KDS vehicle has (asked of the core, not listed here).
+_KDS_ONLY = frozenset(_core.channel_names("kds")) - frozenset(
+    _core.channel_names("conventional")
+)
 
 
 def _resolve(
-    vehicle: Vehicle,
+    vehicle: VehicleLike,
     scenario: Scenario,
     t_end: float | None,
     dt: float | None,
@@ -334,10 +244,8 @@ def _resolve(
     dynamics: str,
     sample_dt: float | None,
 ) -> tuple[float, float | None, float]:
-    if method not in METHODS:
-        raise InvalidInputError.of("method", f"must be one of {METHODS}, got {method!r}")
-    if dynamics not in DYNAMICS:
-        raise InvalidInputError.of("dynamics", f"must be one of {DYNAMICS}, got {dynamics!r}")
+    choice("method", method, METHODS)
+    choice("dynamics", dynamics, DYNAMICS)
     if method == "exact" and dynamics != "linear":
         raise InvalidInputError.of(
             "method",
@@ -345,28 +253,56 @@ def _resolve(
             "method='rk4' or 'adaptive' for the nonlinear model",
         )
     if not isinstance(scenario, Scenario):
-        raise InvalidInputError(
-            f"scenario must be a kds.scenarios.Scenario, got {type(scenario).__name__}"
+        raise InvalidInputError.of(
+            "scenario", f"must be a kds.scenarios.Scenario, got {type(scenario).__name__}"
         )
-    t_end = scenario.duration if t_end is None else float(t_end)
+    end = scenario.duration if t_end is None else positive("t_end", t_end, "s")
+    step = None if dt is None else positive("dt", dt, "s")
     if sample_dt is None:
-        sample_dt = SAMPLE_DT if dt is None else max(SAMPLE_DT, float(dt))
-        if dt is not None and method != "adaptive":
+        sample = SAMPLE_DT if step is None else max(SAMPLE_DT, step)
+        if step is not None and method != "adaptive":
             # A whole number of steps per sample.
-            sample_dt = float(dt) * max(1, round(sample_dt / float(dt)))
-    sample_dt = float(sample_dt)
-    if dt is None:
+            sample = step * max(1, round(sample / step))
+    else:
+        sample = positive("sample_dt", sample_dt, "s")
+    if step is None:
         if method == "rk4":
-            dt = default_dt(vehicle, sample_dt)
+            step = default_dt(vehicle, sample)
         elif method == "exact":
-            dt = sample_dt
-    return t_end, (None if dt is None else float(dt)), sample_dt
+            step = sample
+    return end, step, sample
 
 
-def _atol(atol: float | np.ndarray | None) -> np.ndarray | None:
+def _atol(atol: float | npt.ArrayLike | None) -> list[float] | None:
     if atol is None:
         return None
-    return np.ascontiguousarray(np.atleast_1d(np.asarray(atol, dtype=float)).ravel())
+    return [float(a) for a in np.atleast_1d(np.asarray(atol, dtype=float)).ravel()]
+
+
+def _options(
+    method: str,
+    dynamics: str,
+    t_end: float | None,
+    dt: float | None,
+    sample_dt: float,
+    rtol: float,
+    atol: float | npt.ArrayLike | None,
+    max_steps: int,
+    energy: bool,
+    x0: npt.ArrayLike | None = None,
+) -> _core.SimOptions:
+    return _core.SimOptions(
+        method=method,
+        dynamics=dynamics,
+        t_end=t_end,
+        dt=dt,
+        sample_dt=sample_dt,
+        rtol=positive("rtol", rtol),
+        atol=_atol(atol),
+        max_steps=integer("max_steps", max_steps, 1),
+        energy=bool(energy),
+        x0=None if x0 is None else [float(v) for v in np.asarray(x0, dtype=float).ravel()],
+    )
 
 
 def _emit(result: SimResult) -> SimResult:
@@ -376,7 +312,7 @@ def _emit(result: SimResult) -> SimResult:
 
 
 def simulate(
-    vehicle: Vehicle,
+    vehicle: VehicleLike,
     scenario: Scenario,
     t_end: float | None = None,
     dt: float | None = None,
@@ -384,11 +320,11 @@ def simulate(
     dynamics: str = "nonlinear",
     sample_dt: float | None = None,
     *,
-    rtol: float = 1e-6,
-    atol: float | np.ndarray | None = None,
-    x0: np.ndarray | None = None,
+    rtol: float = _core.DEFAULT_RTOL,
+    atol: float | npt.ArrayLike | None = None,
+    x0: npt.ArrayLike | None = None,
     energy: bool = False,
-    max_steps: int = 50_000_000,
+    max_steps: int = MAX_STEPS,
 ) -> SimResult:
     """Simulate ``vehicle`` under ``scenario`` from static equilibrium (or ``x0``) at t = 0.
 
@@ -430,43 +366,36 @@ def simulate(
     InvalidInputError
         Bad options or inputs.
     """
-    t_end, dt, sample_dt = _resolve(vehicle, scenario, t_end, dt, method, dynamics, sample_dt)
-    times, values = scenario.inputs(vehicle, t_end)
-    raw = _core.simulate_one(
-        vehicle.core,
-        times,
-        values,
-        method=method,
-        dynamics=dynamics,
-        t_end=t_end,
-        dt=dt,
-        sample_dt=sample_dt,
-        rtol=float(rtol),
-        atol=_atol(atol),
-        max_steps=int(max_steps),
-        energy=bool(energy),
-        x0=None if x0 is None else np.ascontiguousarray(x0, dtype=float).ravel(),
-    )
-    return _emit(SimResult(vehicle, scenario, method, dynamics, raw))
+    end, step, sample = _resolve(vehicle, scenario, t_end, dt, method, dynamics, sample_dt)
+    options = _options(method, dynamics, end, step, sample, rtol, atol, max_steps, energy, x0)
+    times, values = scenario.inputs(vehicle, end)
+    trajectory = _core.simulate_one(vehicle.core, times, values, options)
+    return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory))
 
 
 def simulate_batch(
-    pairs: Iterable[tuple[Vehicle, Scenario]],
+    pairs: Iterable[tuple[VehicleLike, Scenario]],
     t_end: float | None = None,
     dt: float | None = None,
     method: str = "rk4",
     dynamics: str = "nonlinear",
     sample_dt: float | None = None,
     *,
-    rtol: float = 1e-6,
-    atol: float | np.ndarray | None = None,
+    rtol: float = _core.DEFAULT_RTOL,
+    atol: float | npt.ArrayLike | None = None,
     energy: bool = False,
-    max_steps: int = 50_000_000,
+    max_steps: int = MAX_STEPS,
+    threads: int | None = None,
 ) -> list[SimResult]:
-    """Simulate many (vehicle, scenario) pairs in parallel in the Rust core (rayon threads, the
-    GIL released; ``RAYON_NUM_THREADS`` limits them). Options as :func:`simulate` and shared;
-    ``dt`` defaults to the smallest default step of the vehicles, ``t_end`` to each scenario's
-    duration.
+    """Simulate many (vehicle, scenario) pairs in parallel in the Rust core, the GIL released.
+    Options as :func:`simulate` and shared; ``dt`` defaults to the smallest default step of
+    the vehicles, ``t_end`` to each scenario's duration.
+
+    Parameters
+    ----------
+    threads : int, optional
+        Threads of this call's own pool (default: ``RAYON_NUM_THREADS`` or every core). The
+        results do not depend on it.
 
     Returns
     -------
@@ -479,47 +408,48 @@ def simulate_batch(
         The first failing job's error, with a note naming its index.
     """
     pairs = list(pairs)
+    n_threads = check_threads(threads)
     if not pairs:
         return []
     resolved = [_resolve(v, s, t_end, dt, method, dynamics, sample_dt) for v, s in pairs]
     sample = resolved[0][2]
     if any(abs(r[2] - sample) > 1e-12 for r in resolved):
-        raise InvalidInputError("simulate_batch: the jobs need one common sample_dt")
+        raise InvalidInputError.of("simulate_batch", "the jobs need one common sample_dt")
     steps = [r[1] for r in resolved if r[1] is not None]
-    step = dt if dt is not None else (min(steps) if steps else None)
+    step = positive("dt", dt, "s") if dt is not None else (min(steps) if steps else None)
+    options = _options(method, dynamics, None, step, sample, rtol, atol, max_steps, energy)
     jobs = []
     for (vehicle, scenario), (end, _, _) in zip(pairs, resolved):
         times, values = scenario.inputs(vehicle, end)
         jobs.append((vehicle.core, times, values, end))
-    raws = _core.simulate_batch(
-        jobs,
-        method=method,
-        dynamics=dynamics,
-        dt=step,
-        sample_dt=sample,
-        rtol=float(rtol),
-        atol=_atol(atol),
-        max_steps=int(max_steps),
-        energy=bool(energy),
-    )
+    runs = _core.simulate_batch(jobs, options, threads=n_threads)
     results = []
-    for (vehicle, scenario), raw in zip(pairs, raws):
-        if isinstance(raw, tuple):
-            index, exc = raw
+    for (vehicle, scenario), run in zip(pairs, runs):
+        if isinstance(run, tuple):
+            index, exc = run
             exc.add_note(f"in simulate_batch job {index} ({vehicle!r}, {scenario})")
             raise exc
-        results.append(_emit(SimResult(vehicle, scenario, method, dynamics, raw)))
+        results.append(_emit(SimResult(vehicle, scenario, method, dynamics, run)))
     return results
 
 
 def pressure_sweep(
-    vehicle: Vehicle,
+    vehicle: VehicleLike,
     scenario: Scenario,
     pressures: Sequence[float] = (20e5, 30e5, 40e5),
+    *,
+    threads: int | None = None,
     **options: Any,
 ) -> dict[float, SimResult]:
     """The oil-pressure sweep of the paper: the VKDS at each mean pressure P_0 (Pa), the
     precharge P_p left as it is (20 bar in the preset), run as one parallel batch.
+
+    Parameters
+    ----------
+    threads : int, optional
+        Threads of the batch's own pool (see :func:`simulate_batch`).
+    **options
+        Passed to :func:`simulate_batch`.
 
     Returns
     -------
@@ -527,10 +457,10 @@ def pressure_sweep(
         {P_0 (Pa): SimResult}.
     """
     if vehicle.suspension != "kds":
-        raise InvalidInputError("pressure_sweep needs a KDS vehicle (P_0 is its oil pressure)")
-    for p in pressures:
-        if not (math.isfinite(p) and p > 0):
-            raise InvalidInputError(f"pressures must be finite and > 0 Pa, got {p}")
-    vehicles = [vehicle.replace(P_0=float(p)) for p in pressures]
-    results = simulate_batch([(v, scenario) for v in vehicles], **options)
-    return {float(p): r for p, r in zip(pressures, results)}
+        raise InvalidInputError.of(
+            "pressure_sweep", "needs a KDS vehicle (P_0 is its oil pressure)"
+        )
+    values = [positive("pressures", p, "Pa") for p in pressures]
+    vehicles = [vehicle.replace(P_0=p) for p in values]
+    results = simulate_batch([(v, scenario) for v in vehicles], threads=threads, **options)
+    return dict(zip(values, results))

@@ -209,45 +209,6 @@ impl Discretized {
     }
 }
 
-impl Discretized {
-    /// March from `x0` through `inputs` (row-major, one row of `m` inputs per sample, sample k at
-    /// t = k dt), calling `observe(k, x_k, u_k)` at every sample including k = 0. Allocation-free
-    /// after two state buffers.
-    pub fn run<F>(&self, x0: &[f64], inputs: &[f64], mut observe: F) -> Result<()>
-    where
-        F: FnMut(usize, &[f64], &[f64]),
-    {
-        let (n, m) = (self.phi.nrows(), self.gamma0.ncols());
-        if x0.len() != n {
-            return Err(KdsError::invalid_input(
-                "x0",
-                format!("must have length {n}, got {}", x0.len()),
-            ));
-        }
-        if m == 0 || inputs.len() % m != 0 || inputs.is_empty() {
-            return Err(KdsError::invalid_input(
-                "inputs",
-                format!(
-                    "must hold whole rows of {m} inputs, got {} values",
-                    inputs.len()
-                ),
-            ));
-        }
-        let samples = inputs.len() / m;
-        let mut x = x0.to_vec();
-        let mut next = vec![0.0; n];
-        for k in 0..samples {
-            let u = &inputs[k * m..(k + 1) * m];
-            observe(k, &x, u);
-            if k + 1 < samples {
-                self.step(&x, u, &inputs[(k + 1) * m..(k + 2) * m], &mut next);
-                std::mem::swap(&mut x, &mut next);
-            }
-        }
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

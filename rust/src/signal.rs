@@ -107,9 +107,6 @@ impl InputSignal {
     pub fn end(&self) -> f64 {
         self.times[self.times.len() - 1]
     }
-    pub fn times(&self) -> &[f64] {
-        &self.times
-    }
 
     /// Value at `t` (linear interpolation; held outside the sampled range).
     pub fn value(&self, t: f64) -> [f64; N_INPUTS] {

@@ -270,22 +270,33 @@ fn lossless_vkds_conserves_energy_to_integrator_accuracy() {
 
 #[test]
 fn symmetric_bounce_input_produces_no_roll() {
+    use kds::integrate::{simulate, Dynamics, Method, SimOptions};
+    use kds::signal::InputSignal;
+    // The product's RK4 path, sampled every step; the bump sampled on the half-step grid the
+    // stages see.
+    let (dt, t_end) = (1e-4, 0.2);
+    let n = (t_end / (0.5 * dt)).round() as usize + 1;
+    let mut values = vec![0.0; n * 5];
+    for k in 0..n {
+        let t = k as f64 * 0.5 * dt;
+        let z = if t < 0.05 {
+            0.03 * (1.0 - (2.0 * std::f64::consts::PI * t / 0.05).cos())
+        } else {
+            0.0
+        };
+        values[k * 5..k * 5 + 4].copy_from_slice(&[z, z, 0.5 * z, 0.5 * z]);
+    }
+    let input = InputSignal::uniform(0.0, 0.5 * dt, values).unwrap();
     for suspension in [Suspension::Conventional, Suspension::Kds] {
         let model = Model::new(suspension, Params::paper()).unwrap();
-        let mut x = model.equilibrium();
-        let bump = |t: f64| {
-            let z = if t < 0.05 {
-                0.03 * (1.0 - (2.0 * std::f64::consts::PI * t / 0.05).cos())
-            } else {
-                0.0
-            };
-            [z, z, 0.5 * z, 0.5 * z, 0.0]
-        };
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, t_end, dt);
+        o.dt = Some(dt);
+        let run = simulate(&model, &input, &o).unwrap();
+        let ns = run.n_states;
         let mut max_pitch = 0.0f64;
-        for k in 0..2000 {
-            kds::integrate::rk4_step(&model, k as f64 * 1e-4, 1e-4, &mut x, &bump);
-            assert_eq!(x[2], 0.0, "roll appeared at step {k}");
-            max_pitch = max_pitch.max(x[1].abs());
+        for k in 0..run.t.len() {
+            assert_eq!(run.states[k * ns + 2], 0.0, "roll appeared at sample {k}");
+            max_pitch = max_pitch.max(run.states[k * ns + 1].abs());
         }
         assert!(max_pitch > 1e-4, "the input should pitch the body");
     }

@@ -18,7 +18,7 @@ from collections.abc import Mapping
 import numpy as np
 from matplotlib.figure import Figure
 
-from kds.scenarios import G, Scenario
+from kds.scenarios import G, Scenario, fishhook, slalom
 from kds.simulation import SimResult
 
 __all__ = [
@@ -31,7 +31,7 @@ __all__ = [
 ]
 
 _LABEL = {"kds": "VKDS", "conventional": "VCS"}
-_STYLE = {"conventional": {"color": "tab:blue", "ls": "--"}, "kds": {"color": "tab:red", "ls": "-"}}
+_STYLE: dict[str, dict[str, str]] = {"conventional": {"color": "tab:blue", "ls": "--"}, "kds": {"color": "tab:red", "ls": "-"}}
 
 
 def _label(r: SimResult) -> str:
@@ -42,8 +42,6 @@ def lateral_acceleration_inputs(*manoeuvres: Scenario, t_end: float | None = Non
     """Fig. 6: the equivalent lateral accelerations (in g) of the given manoeuvres
     (default: the fishhook and the slalom of MODEL.md §6), one panel each."""
     if not manoeuvres:
-        from kds.scenarios import fishhook, slalom
-
         manoeuvres = (fishhook(), slalom())
     fig = Figure(figsize=(6.4, 2.6 * len(manoeuvres)), layout="constrained")
     axes = fig.subplots(len(manoeuvres), 1, squeeze=False)[:, 0]

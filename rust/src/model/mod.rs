@@ -9,11 +9,17 @@
 //! quadratic energies, so the test "linearization = finite differences of the RHS" compares two
 //! independent derivations.
 
+mod channels;
+
+pub use channels::{channel_names, Channels};
+
 use crate::error::{KdsError, Result};
 use crate::params::{Params, Suspension};
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
+/// Standard gravity (m/s²).
+pub const GRAVITY: f64 = 9.80665;
 pub const N_INPUTS: usize = 5;
 pub const STATIONS: [&str; 4] = ["A", "B", "C", "D"];
 /// Index of the first wheel coordinate and of the first half-bar rotation in q.

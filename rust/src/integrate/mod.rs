@@ -1,0 +1,639 @@
+//! Time integration of the model: fixed-step RK4 (refused above its stability limit), the
+//! Dormand–Prince 5(4) pair with error control and dense output, and the exact discretization
+//! of the linear model (via [`crate::linear::Discretized`], first-order hold).
+//!
+//! One file per algorithm: [`stability`] (the RK4 limit), [`system`] (the equations marched:
+//! nonlinear and linear), `rk4`, `dopri`, `exact`, the recorder every run samples through, and
+//! [`trajectory`] (what a run returns). This file holds the options and the one entry point,
+//! [`simulate`], which dispatches a method over either system through one generic path.
+//!
+//! Every loop is bounded (`max_steps`); a state that stops being finite, empties a chamber or
+//! drives a pressure to zero ends the run with [`KdsError::Integration`] naming the time and the
+//! cause. The hot loops work on stack buffers: no allocation per step.
+
+mod dopri;
+mod exact;
+mod recorder;
+mod rk4;
+pub mod stability;
+mod system;
+pub mod trajectory;
+
+pub use stability::{rk4_stability_limit, StabilityLimit};
+pub use system::N_WORK;
+pub use trajectory::{EnergyTrack, SimWarning, Stats, Trajectory, ENERGY_CHANNELS};
+
+use crate::error::{KdsError, Result};
+use crate::model::Model;
+use crate::signal::InputSignal;
+use dopri::{dopri_run, Control};
+use exact::exact_run;
+use rk4::rk4_run;
+use system::{Linear, Nonlinear, System, BUF};
+
+/// Which integrator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Classical fourth-order Runge–Kutta with a fixed step.
+    Rk4,
+    /// Dormand–Prince 5(4), error per step below `atol + rtol |x|`, dense output.
+    Adaptive,
+    /// Exact discretization of the linear model (first-order hold of the input).
+    Exact,
+}
+
+impl Method {
+    /// The names [`Method::parse`] accepts (the canonical ones; "dopri5" is an alias).
+    pub const NAMES: [&'static str; 3] = ["rk4", "adaptive", "exact"];
+
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "rk4" => Ok(Method::Rk4),
+            "adaptive" | "dopri5" => Ok(Method::Adaptive),
+            "exact" => Ok(Method::Exact),
+            other => Err(KdsError::invalid_input(
+                "method",
+                format!("must be 'rk4', 'adaptive' or 'exact', got '{other}'"),
+            )),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Adaptive => "adaptive",
+            Method::Exact => "exact",
+        }
+    }
+}
+
+/// Which equations are integrated.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Dynamics {
+    /// MODEL.md's nonlinear right-hand side ([`Model::rhs`]).
+    Nonlinear,
+    /// ẋ = A (x − x_eq) + B u about static equilibrium.
+    Linear,
+}
+
+impl Dynamics {
+    /// The names [`Dynamics::parse`] accepts.
+    pub const NAMES: [&'static str; 2] = ["nonlinear", "linear"];
+
+    pub fn parse(name: &str) -> Result<Self> {
+        match name {
+            "nonlinear" => Ok(Dynamics::Nonlinear),
+            "linear" => Ok(Dynamics::Linear),
+            other => Err(KdsError::invalid_input(
+                "dynamics",
+                format!("must be 'nonlinear' or 'linear', got '{other}'"),
+            )),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Dynamics::Nonlinear => "nonlinear",
+            Dynamics::Linear => "linear",
+        }
+    }
+}
+
+/// Default cap on the steps of one run.
+pub const DEFAULT_MAX_STEPS: usize = 50_000_000;
+/// Default output spacing (s).
+pub const DEFAULT_SAMPLE_DT: f64 = 1e-3;
+/// Default relative tolerance of the adaptive method.
+pub const DEFAULT_RTOL: f64 = 1e-6;
+/// The RK4 steps [`default_dt`] chooses from, largest first (s).
+pub const RK4_STEPS: [f64; 12] = [
+    1e-3, 5e-4, 2.5e-4, 2e-4, 1e-4, 5e-5, 2.5e-5, 2e-5, 1e-5, 5e-6, 2.5e-6, 1e-6,
+];
+
+/// Options of one run. Times in s.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimOptions {
+    pub method: Method,
+    pub dynamics: Dynamics,
+    pub t_end: f64,
+    /// Step of RK4 / exact (required there); initial step guess of the adaptive method.
+    pub dt: Option<f64>,
+    /// Output every `sample_dt` from t = 0 (and at t_end). For RK4 and exact a multiple of dt.
+    pub sample_dt: f64,
+    pub rtol: f64,
+    /// Absolute tolerance per state (empty: [`default_atol`]).
+    pub atol: Vec<f64>,
+    pub max_steps: usize,
+    /// Integrate the power balance along the run (nonlinear model only).
+    pub track_energy: bool,
+    /// Initial state (None: static equilibrium).
+    pub x0: Option<Vec<f64>>,
+}
+
+impl SimOptions {
+    pub fn new(method: Method, dynamics: Dynamics, t_end: f64, sample_dt: f64) -> Self {
+        SimOptions {
+            method,
+            dynamics,
+            t_end,
+            dt: None,
+            sample_dt,
+            rtol: DEFAULT_RTOL,
+            atol: Vec::new(),
+            max_steps: DEFAULT_MAX_STEPS,
+            track_energy: false,
+            x0: None,
+        }
+    }
+
+    /// Check what can be checked without a vehicle, naming the option at fault.
+    pub fn validate(&self) -> Result<()> {
+        positive(self.t_end, "t_end")?;
+        positive(self.sample_dt, "sample_dt")?;
+        if let Some(dt) = self.dt {
+            positive(dt, "dt")?;
+        }
+        if !(self.rtol.is_finite() && self.rtol > 0.0) {
+            return Err(KdsError::invalid_input(
+                "rtol",
+                format!("must be finite and > 0, got {}", self.rtol),
+            ));
+        }
+        if let Some(a) = self.atol.iter().find(|a| !(a.is_finite() && **a >= 0.0)) {
+            return Err(KdsError::invalid_input(
+                "atol",
+                format!("must be finite and >= 0, got {a}"),
+            ));
+        }
+        if self.max_steps == 0 {
+            return Err(KdsError::invalid_input("max_steps", "must be >= 1, got 0"));
+        }
+        if self.method == Method::Exact && self.dynamics == Dynamics::Nonlinear {
+            return Err(KdsError::invalid_input(
+                "method",
+                "'exact' discretizes the linear model only: pass dynamics='linear', or use \
+                 method='rk4' or 'adaptive' for the nonlinear model",
+            ));
+        }
+        if self.track_energy && self.dynamics == Dynamics::Linear {
+            return Err(KdsError::invalid_input(
+                "energy",
+                "the energy balance is tracked for the nonlinear model only",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The RK4 step used when none is given: the largest of [`RK4_STEPS`] at most half the
+/// stability limit that divides `sample_dt` (1e-4 s for the paper VKDS).
+pub fn default_dt(model: &Model, sample_dt: f64) -> Result<f64> {
+    let sample_dt = positive(sample_dt, "sample_dt")?;
+    let limit = rk4_stability_limit(&model.linearize().0)?.dt_max;
+    RK4_STEPS
+        .iter()
+        .copied()
+        .find(|&step| {
+            let ratio = sample_dt / step;
+            step <= 0.5 * limit && (ratio - ratio.round()).abs() < 1e-9 * ratio
+        })
+        .ok_or_else(|| {
+            KdsError::invalid_input(
+                "dt",
+                format!(
+                    "no default RK4 step for sample_dt = {sample_dt} s and stability limit \
+                     {limit:.2e} s; give dt"
+                ),
+            )
+        })
+}
+
+/// The time frame of a run: end, output spacing, step cap, and the accumulator precharge the
+/// recorder warns at (Pa).
+pub(crate) struct Span {
+    pub t_end: f64,
+    pub sample_dt: f64,
+    pub max_steps: usize,
+    pub precharge: f64,
+}
+
+pub(crate) fn integration_error(t: f64, dt: f64, reason: impl Into<String>) -> KdsError {
+    KdsError::Integration {
+        t,
+        dt,
+        reason: reason.into(),
+    }
+}
+
+/// Absolute tolerances scaled to typical magnitudes of each kind of state, times `rtol`:
+/// 1e-2 m (rad) for displacements, 1e-1 m/s for velocities, 1e5 Pa for pressures and
+/// 1e-5 m³/s for flows; 1 J for the work quadratures.
+pub fn default_atol(model: &Model, rtol: f64) -> Vec<f64> {
+    let nq = model.n_q();
+    let mut atol = vec![1e-2 * rtol; nq];
+    atol.resize(atol.len() + nq, 1e-1 * rtol);
+    if model.is_kds() {
+        atol.resize(atol.len() + 6, 1e5 * rtol);
+        atol.resize(atol.len() + 4, 1e-5 * rtol);
+    }
+    atol.resize(atol.len() + N_WORK, rtol);
+    atol
+}
+
+/// Sample times k sample_dt up to t_end, and t_end itself when it is off the grid.
+pub(crate) fn sample_times(t_end: f64, sample_dt: f64) -> Vec<f64> {
+    let k_max = (t_end / sample_dt + 1e-9).floor() as usize;
+    let mut t: Vec<f64> = (0..=k_max).map(|k| k as f64 * sample_dt).collect();
+    if t_end - k_max as f64 * sample_dt > 1e-9 * sample_dt {
+        t.push(t_end);
+    }
+    t
+}
+
+/// Integer n with n·unit = span (to 1e-9 relative), or an error naming both.
+fn whole_multiple(span: f64, unit: f64, what: &str, of: &str) -> Result<usize> {
+    let n = (span / unit).round();
+    if n < 1.0 || (n * unit - span).abs() > 1e-9 * span.abs().max(unit) {
+        return Err(KdsError::invalid_input(
+            what,
+            format!("{span:e} s must be a whole multiple of {of} = {unit:e} s"),
+        ));
+    }
+    Ok(n as usize)
+}
+
+/// Steps to t_end and steps per output sample of a fixed-step run, refused up front when the
+/// run would exceed `max_steps`.
+pub(crate) fn fixed_step_grid(
+    t_end: f64,
+    dt: f64,
+    sample_dt: f64,
+    max_steps: usize,
+) -> Result<(usize, usize)> {
+    let steps = whole_multiple(t_end, dt, "t_end", "dt")?;
+    let stride = whole_multiple(sample_dt, dt, "sample_dt", "dt")?;
+    if steps > max_steps {
+        return Err(integration_error(
+            0.0,
+            dt,
+            format!("{steps} steps needed, more than max_steps = {max_steps}"),
+        ));
+    }
+    Ok((steps, stride))
+}
+
+fn positive(value: f64, what: &str) -> Result<f64> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(KdsError::invalid_input(
+            what,
+            format!("must be finite and > 0 s, got {value}"),
+        ))
+    }
+}
+
+/// Simulate `model` driven by `input` from t = 0 to `opts.t_end`.
+pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result<Trajectory> {
+    opts.validate()?;
+    let t_end = opts.t_end;
+    if input.start() > 0.0 || input.end() < t_end * (1.0 - 1e-12) {
+        return Err(KdsError::invalid_input(
+            "input signal",
+            format!(
+                "covers [{:e}, {:e}] s but the run needs [0, {t_end:e}] s",
+                input.start(),
+                input.end()
+            ),
+        ));
+    }
+    let x0 = match &opts.x0 {
+        Some(x0) => {
+            model.check_state(x0)?;
+            x0.clone()
+        }
+        None => model.equilibrium(),
+    };
+    let span = Span {
+        t_end,
+        sample_dt: opts.sample_dt,
+        max_steps: opts.max_steps,
+        precharge: model.params.P_p,
+    };
+    if opts.method == Method::Exact {
+        let dt = needs_step(opts)?;
+        return exact_run(model, input, &x0, &span, dt);
+    }
+    // One generic path over the two systems: only the equations differ.
+    match opts.dynamics {
+        Dynamics::Nonlinear => {
+            let sys = Nonlinear::new(model, opts.track_energy);
+            march(&sys, model, input, &x0, &span, opts)
+        }
+        Dynamics::Linear => march(&Linear::new(model), model, input, &x0, &span, opts),
+    }
+}
+
+fn needs_step(opts: &SimOptions) -> Result<f64> {
+    opts.dt.ok_or_else(|| {
+        KdsError::invalid_input(
+            "dt",
+            format!("method '{}' needs a step dt", opts.method.name()),
+        )
+    })
+}
+
+/// RK4 (checked against the stability limit first) or Dormand–Prince on `sys` from `x0`.
+fn march<S: System>(
+    sys: &S,
+    model: &Model,
+    input: &InputSignal,
+    x0: &[f64],
+    span: &Span,
+    opts: &SimOptions,
+) -> Result<Trajectory> {
+    let mut x = [0.0; BUF];
+    x[..x0.len()].copy_from_slice(x0);
+    if opts.method == Method::Rk4 {
+        let dt = needs_step(opts)?;
+        let limit = rk4_stability_limit(&model.linearize().0)?;
+        if dt > limit.dt_max {
+            return Err(integration_error(
+                0.0,
+                dt,
+                format!(
+                    "dt = {dt:e} s exceeds the RK4 stability limit {:.2e} s of this vehicle \
+                     (fastest mode {:.2} kHz)",
+                    limit.dt_max,
+                    limit.fastest_hz / 1e3
+                ),
+            ));
+        }
+        let mut traj = rk4_run(sys, input, &mut x, span, dt)?;
+        traj.stability = Some(limit);
+        return Ok(traj);
+    }
+    let atol = tolerances(model, opts, sys.n())?;
+    let ctl = Control {
+        rtol: opts.rtol,
+        atol: &atol,
+        h0: opts.dt,
+        max_steps: opts.max_steps,
+        fsal: !opts.track_energy,
+    };
+    dopri_run(sys, input, &mut x, span, &ctl)
+}
+
+/// The absolute tolerance of each of the `n_aug` integrated states: the default, a scalar for
+/// all, or one per model state (the work quadratures then get `rtol` J).
+fn tolerances(model: &Model, opts: &SimOptions, n_aug: usize) -> Result<Vec<f64>> {
+    let ns = model.n_states();
+    match opts.atol.len() {
+        0 => {
+            let mut a = default_atol(model, opts.rtol);
+            a.truncate(n_aug);
+            Ok(a)
+        }
+        1 => Ok(vec![opts.atol[0]; n_aug]),
+        len if len == ns => {
+            let mut a = opts.atol.clone();
+            a.resize(n_aug, opts.rtol);
+            Ok(a)
+        }
+        len => Err(KdsError::invalid_input(
+            "atol",
+            format!("must be a scalar or have {ns} entries, got {len}"),
+        )),
+    }
+}
+
+/// Run many independent simulations in parallel, in a rayon pool of `threads` threads of its
+/// own (None: `RAYON_NUM_THREADS` or every core); one result per job, in order.
+pub fn simulate_many(
+    jobs: &[(Model, InputSignal, SimOptions)],
+    threads: Option<usize>,
+) -> Result<Vec<Result<Trajectory>>> {
+    use rayon::prelude::*;
+    crate::parallel::in_pool(threads, || {
+        jobs.par_iter()
+            .map(|(model, input, opts)| simulate(model, input, opts))
+            .collect()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::{BETA as BETA_A, N_INPUTS};
+    use crate::params::{Params, Suspension};
+
+    fn vkds() -> Model {
+        Model::new(Suspension::Kds, Params::paper()).unwrap()
+    }
+
+    /// A roll-moment pulse and a left-wheel road ramp, sampled every 1 ms (breakpoints on
+    /// every grid used below).
+    fn excitation(t_end: f64, scale: f64) -> InputSignal {
+        let dt = 1e-3;
+        let n = (t_end / dt).round() as usize + 1;
+        let mut v = vec![0.0; n * N_INPUTS];
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let s = (std::f64::consts::PI * t / t_end).sin();
+            v[k * N_INPUTS] = scale * 0.01 * s * s;
+            v[k * N_INPUTS + 2] = scale * 0.005 * s;
+            v[k * N_INPUTS + 4] = scale * 3000.0 * s;
+        }
+        InputSignal::uniform(0.0, dt, v).unwrap()
+    }
+
+    fn run(
+        model: &Model,
+        input: &InputSignal,
+        method: Method,
+        dyn_: Dynamics,
+        dt: f64,
+    ) -> Trajectory {
+        let mut o = SimOptions::new(method, dyn_, 0.2, 1e-3);
+        o.dt = Some(dt);
+        simulate(model, input, &o).unwrap()
+    }
+
+    fn max_diff_of(a: &Trajectory, b: &Trajectory, i: usize) -> f64 {
+        (0..a.t.len())
+            .map(|k| (a.states[k * a.n_states + i] - b.states[k * b.n_states + i]).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Roll angle (state 2): a displacement with a clear scale.
+    fn max_diff(a: &Trajectory, b: &Trajectory) -> f64 {
+        max_diff_of(a, b, 2)
+    }
+
+    #[test]
+    fn dt_over_the_limit_is_refused() {
+        let m = vkds();
+        let input = excitation(0.2, 1.0);
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.2, 1e-3);
+        o.dt = Some(5e-4);
+        let err = simulate(&m, &input, &o).unwrap_err();
+        let text = err.to_string();
+        assert!(matches!(err, KdsError::Integration { .. }));
+        assert!(
+            text.contains("exceeds the RK4 stability limit 2.6"),
+            "{text}"
+        );
+        assert!(text.contains("kHz"), "{text}");
+    }
+
+    #[test]
+    fn rk4_converges_with_order_four_to_the_exact_discretization() {
+        let m = vkds();
+        let input = excitation(0.2, 1.0);
+        // Start from a kick of the front half-bars so the fast hydraulic modes, where RK4
+        // errs most, are excited; compare the front top-chamber pressure.
+        let mut x0 = m.equilibrium();
+        x0[11 + BETA_A] = 1.0;
+        let go = |method, dt| {
+            let mut o = SimOptions::new(method, Dynamics::Linear, 0.05, 1e-3);
+            o.dt = Some(dt);
+            o.x0 = Some(x0.clone());
+            simulate(&m, &input, &o).unwrap()
+        };
+        let exact = go(Method::Exact, 1e-3);
+        let err = |dt| max_diff_of(&go(Method::Rk4, dt), &exact, 22);
+        let (e1, e2, e3) = (err(2.5e-5), err(1.25e-5), err(6.25e-6));
+        let (p1, p2) = ((e1 / e2).log2(), (e2 / e3).log2());
+        assert!(
+            p1 > 3.6 && p2 > 3.6,
+            "orders {p1} {p2} (errors {e1:e} {e2:e} {e3:e})"
+        );
+    }
+
+    #[test]
+    fn adaptive_meets_its_tolerance() {
+        let m = vkds();
+        let input = excitation(0.2, 1.0);
+        let exact = run(&m, &input, Method::Exact, Dynamics::Linear, 1e-3);
+        let scale = (0..exact.t.len())
+            .map(|k| exact.states[k * 32 + 2].abs())
+            .fold(0.0, f64::max);
+        for rtol in [1e-5, 1e-8] {
+            let mut o = SimOptions::new(Method::Adaptive, Dynamics::Linear, 0.2, 1e-3);
+            o.rtol = rtol;
+            let ad = simulate(&m, &input, &o).unwrap();
+            let err = max_diff(&ad, &exact);
+            assert!(
+                err < 20.0 * rtol * scale,
+                "rtol {rtol}: error {err:e}, roll scale {scale:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn non_finite_input_is_refused() {
+        let mut v = vec![0.0; 10];
+        v[4] = f64::INFINITY;
+        assert!(InputSignal::new(vec![0.0, 1.0], v).is_err());
+    }
+
+    #[test]
+    fn an_emptied_chamber_is_reported_with_time_and_cause() {
+        let m = vkds();
+        let mut x0 = m.equilibrium();
+        // Front stroke 50 mm of the 51 mm that empty the top chamber, and driving on.
+        x0[BETA_A] = 0.05 / (2.0 * m.params.l_2);
+        x0[BETA_A + 1] = -x0[BETA_A];
+        x0[11 + BETA_A] = 200.0;
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.1, 1e-3);
+        o.dt = Some(1e-5);
+        o.x0 = Some(x0);
+        let err = simulate(&m, &InputSignal::zero(0.0, 1.0).unwrap(), &o).unwrap_err();
+        match err {
+            KdsError::Integration { t, reason, .. } => {
+                assert!(t > 0.0 && t < 0.1);
+                assert!(
+                    reason.contains("empties a chamber") || reason.contains("pressure"),
+                    "{reason}"
+                );
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    #[test]
+    fn accumulator_below_precharge_is_warned() {
+        let mut p = Params::paper();
+        p.P_0 = p.P_p;
+        let m = Model::new(Suspension::Kds, p).unwrap();
+        let input = excitation(0.2, 1.0);
+        let t = run(&m, &input, Method::Rk4, Dynamics::Nonlinear, 1e-4);
+        assert!(!t.warnings.is_empty());
+        assert!(
+            t.warnings[0].message.contains("precharge"),
+            "{:?}",
+            t.warnings
+        );
+        // At 40 bar the same run stays above it.
+        let t = run(&vkds(), &input, Method::Rk4, Dynamics::Nonlinear, 1e-4);
+        assert!(t.warnings.is_empty(), "{:?}", t.warnings);
+    }
+
+    #[test]
+    fn energy_balance_closes_along_a_run() {
+        let m = vkds();
+        let input = excitation(0.2, 1.0);
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.2, 1e-3);
+        o.dt = Some(1e-4);
+        o.track_energy = true;
+        let t = simulate(&m, &input, &o).unwrap();
+        let e = t.energy.unwrap();
+        let last = e.stored.len() - 1;
+        let residual = e.stored[last] - e.stored[0] - e.work_input[last]
+            + e.work_dissipated[last]
+            + e.work_compressibility[last];
+        let scale = e.work_input.iter().map(|w| w.abs()).fold(0.0, f64::max);
+        assert!(
+            residual.abs() < 1e-6 * scale,
+            "residual {residual:e} J of {scale:e} J"
+        );
+    }
+
+    #[test]
+    fn a_batch_gives_the_same_runs_on_one_and_two_threads() {
+        let input = excitation(0.2, 1.0);
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.2, 1e-3);
+        o.dt = Some(1e-4);
+        let conventional = Model::new(Suspension::Conventional, Params::paper()).unwrap();
+        let jobs = vec![
+            (vkds(), input.clone(), o.clone()),
+            (conventional, input.clone(), o.clone()),
+            (vkds(), input, o),
+        ];
+        let one = simulate_many(&jobs, Some(1)).unwrap();
+        let two = simulate_many(&jobs, Some(2)).unwrap();
+        for (a, b) in one.iter().zip(&two) {
+            assert_eq!(a.as_ref().unwrap(), b.as_ref().unwrap());
+        }
+        assert!(simulate_many(&jobs, Some(0)).is_err());
+    }
+
+    #[test]
+    fn the_default_step_is_the_largest_safe_divisor_of_the_sample_step() {
+        assert_eq!(default_dt(&vkds(), DEFAULT_SAMPLE_DT).unwrap(), 1e-4);
+        let err = default_dt(&vkds(), 1.234_567e-7).unwrap_err();
+        assert!(err.to_string().contains("give dt"), "{err}");
+    }
+
+    #[test]
+    fn options_are_checked_by_name() {
+        let mut o = SimOptions::new(Method::Exact, Dynamics::Nonlinear, 1.0, 1e-3);
+        assert!(o.validate().unwrap_err().to_string().contains("dynamics='linear'"));
+        o.method = Method::Rk4;
+        o.rtol = -1.0;
+        assert!(o.validate().unwrap_err().to_string().starts_with("rtol"));
+        o.rtol = 1e-6;
+        o.sample_dt = 0.0;
+        assert!(o.validate().unwrap_err().to_string().starts_with("sample_dt"));
+    }
+}
