@@ -306,3 +306,97 @@ def test_time_plots_build_headless(vkds, vcs):
     ]
     assert all(len(f.axes) >= 1 for f in figs)
     assert len(figs[-1].axes) == 4 and len(figs[-1].axes[0].lines) == 2
+
+
+# ---- the typed boundary: pickling, threads, constants from the core -------------------------
+
+
+def _all_scenarios() -> list[kds.scenarios.Scenario]:
+    t = np.linspace(0, 1, 11)
+    return [
+        scenarios.fishhook(duration=2.0),
+        scenarios.slalom(duration=2.0),
+        scenarios.warp(duration=1.0),
+        scenarios.bump(side="both", duration=2.0),
+        scenarios.from_series(t, lateral_acceleration=np.sin(t), road={"C": 0.01 * t}),
+        scenarios.from_series(t, roll_moment=100 * t, name="measured"),
+    ]
+
+
+def test_scenarios_pickle_and_rebuild_the_same_inputs(vkds):
+    import pickle
+
+    for s in _all_scenarios():
+        back = pickle.loads(pickle.dumps(s))
+        assert back == s and str(back) == str(s)
+        for a, b in zip(back.inputs(vkds), s.inputs(vkds)):
+            np.testing.assert_array_equal(a, b)
+        t = np.linspace(0, s.duration, 50)
+        np.testing.assert_array_equal(back.lateral_acceleration(t), s.lateral_acceleration(t))
+
+
+def test_results_and_core_objects_pickle(vkds):
+    import pickle
+
+    r = vkds.simulate(scenarios.fishhook(duration=0.5), energy=True)
+    back = pickle.loads(pickle.dumps(r))
+    assert back.channels == r.channels
+    for name in ("roll", "M_h", "energy_residual", "q_ft"):
+        np.testing.assert_array_equal(back[name], r[name])
+    assert back.stats == r.stats and back.stability == r.stability
+    assert back.warnings == r.warnings
+    options = kds._core.SimOptions(method="adaptive", t_end=2.0, rtol=1e-8, atol=[1e-9])
+    assert pickle.loads(pickle.dumps(options)) == options
+    limit = kds.simulation.rk4_stability_limit(vkds)
+    assert pickle.loads(pickle.dumps(limit)) == limit
+    assert limit.eigenvalue.real <= 0 and isinstance(limit.eigenvalue, complex)
+    trajectory = pickle.loads(pickle.dumps(r.trajectory))
+    np.testing.assert_array_equal(trajectory.states, r.states)
+    assert trajectory.channel_names == r.channels
+
+
+def test_batches_give_the_same_runs_on_one_and_two_threads(vkds, vcs):
+    scen = scenarios.bump(duration=0.5, t_start=0.1, speed_kmh=18.0)
+    pairs = [(vkds, scen), (vcs, scen), (vkds.replace(P_0=30e5), scen)]
+    one = simulate_batch(pairs, threads=1)
+    two = simulate_batch(pairs, threads=2)
+    for a, b in zip(one, two):
+        np.testing.assert_array_equal(a.states, b.states)
+    sweep1 = pressure_sweep(vkds, scen, (30e5, 40e5), threads=1)
+    sweep2 = pressure_sweep(vkds, scen, (30e5, 40e5), threads=2)
+    for p in sweep1:
+        np.testing.assert_array_equal(sweep1[p]["roll"], sweep2[p]["roll"])
+    with pytest.raises(kds.InvalidInputError, match="threads"):
+        simulate_batch(pairs, threads=0)
+
+
+def test_options_are_checked_by_the_core_naming_the_option():
+    core = kds._core
+    for kwargs, what in (
+        ({"method": "euler"}, "method"),
+        ({"dynamics": "stiff"}, "dynamics"),
+        ({"sample_dt": 0.0}, "sample_dt"),
+        ({"dt": -1.0}, "dt"),
+        ({"rtol": float("nan")}, "rtol"),
+        ({"atol": [-1.0]}, "atol"),
+        ({"max_steps": 0}, "max_steps"),
+        ({"method": "exact"}, "method"),
+        ({"dynamics": "linear", "energy": True}, "energy"),
+    ):
+        with pytest.raises(kds.InvalidInputError) as e:
+            core.SimOptions(**kwargs)
+        assert e.value.what == what, (kwargs, e.value)
+
+
+def test_constants_come_from_the_core(vkds, vcs):
+    core = kds._core
+    assert kds.simulation.METHODS == tuple(core.METHODS) == ("rk4", "adaptive", "exact")
+    assert kds.simulation.DYNAMICS == tuple(core.DYNAMICS)
+    assert kds.simulation.SAMPLE_DT == core.DEFAULT_SAMPLE_DT
+    assert scenarios.G == core.GRAVITY
+    assert kds.simulation.default_dt(vkds) == core.default_dt(vkds.core) == 1e-4
+    assert core.default_dt(vkds.core) in core.RK4_STEPS
+    r = vcs.simulate(scenarios.fishhook(duration=0.2))
+    assert r.channels == core.channel_names("conventional")
+    assert r.trajectory.channel_names == r.channels
+    assert set(core.channel_names("conventional")) < set(core.channel_names("kds"))

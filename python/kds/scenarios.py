@@ -66,9 +66,7 @@ class Scenario:
     kind: str = ""
     data: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
-    def inputs(
-        self, vehicle: VehicleLike, t_end: float | None = None
-    ) -> tuple[_Array, _Array]:
+    def inputs(self, vehicle: VehicleLike, t_end: float | None = None) -> tuple[_Array, _Array]:
         """Sample times (s) and inputs (n × 5: z_gA..z_gD in m, M_x in N m) covering
         ``[0, t_end]`` (default: the scenario's duration) for ``vehicle``."""
         end = self.duration if t_end is None else positive("t_end", t_end, "s")
@@ -79,7 +77,9 @@ class Scenario:
         """The equivalent lateral acceleration a_y(t) (m/s²) of a manoeuvre (0 for roads)."""
         times = np.asarray(t, dtype=float)
         lateral = _LATERAL.get(self.kind or self.name)
-        return lateral(self, times) if lateral is not None else np.zeros_like(times)
+        if lateral is None:
+            return np.zeros(times.shape)
+        return lateral(self, times)
 
     def __str__(self) -> str:
         args = ", ".join(f"{k}={v}" for k, v in self.parameters.items())
@@ -89,10 +89,10 @@ class Scenario:
 def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> _Array:
     """A uniform grid on [0, t_end] with the given break points added (kinks stay kinks)."""
     n = math.ceil(t_end / dt - 1e-9)
-    t = np.arange(n + 1) * dt
+    t: _Array = np.arange(n + 1, dtype=float) * dt
     t[-1] = max(t[-1], t_end)
     extra = [b for b in breaks if 0 < b < t[-1]]
-    return np.unique(np.concatenate([t, extra])) if extra else t
+    return np.asarray(np.unique(np.concatenate([t, extra])), dtype=float) if extra else t
 
 
 def _moment_inputs(t: _Array, a_y: _Array, vehicle: VehicleLike) -> _Array:
@@ -153,9 +153,7 @@ def fishhook(
     """
     breaks = [0.0, t_start, t_peak, t_hold, t_reverse, t_release, t_zero]
     if any(not math.isfinite(b) for b in breaks) or np.any(np.diff(breaks) <= 0):
-        raise InvalidInputError.of(
-            "fishhook break points", f"must increase from 0 s, got {breaks}"
-        )
+        raise InvalidInputError.of("fishhook break points", f"must increase from 0 s, got {breaks}")
     _check_positive(duration=duration)
     params = {
         "amplitude": amplitude,
@@ -340,7 +338,7 @@ def _series_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Ar
 def _series_lateral(s: Scenario, t: _Array) -> _Array:
     a_y = s.data["lateral_acceleration"]
     if a_y is None:
-        return np.zeros_like(t)
+        return np.zeros(t.shape)
     return np.asarray(np.interp(t, s.data["t"], a_y), dtype=float)
 
 
@@ -368,7 +366,9 @@ def _series_times(t: Sequence[float] | _Array) -> _Array:
 
 
 def _series_road(
-    road: _Array | Mapping[str, Sequence[float]] | None, column: Callable[[Any, str], _Array], n: int
+    road: _Array | Mapping[str, Sequence[float]] | None,
+    column: Callable[[Any, str], _Array],
+    n: int,
 ) -> _Array:
     z = np.zeros((n, 4))
     if road is None:
@@ -385,9 +385,7 @@ def _series_road(
         return z
     r = np.asarray(road, dtype=float)
     if r.shape != (n, 4):
-        raise InvalidInputError.of(
-            "from_series", f"road must have shape ({n}, 4), got {r.shape}"
-        )
+        raise InvalidInputError.of("from_series", f"road must have shape ({n}, 4), got {r.shape}")
     for i, wheel in enumerate("ABCD"):
         z[:, i] = column(r[:, i], f"road {wheel}")
     return z

@@ -230,9 +230,7 @@ class SimResult:
 
 
 #: Channels only a KDS vehicle has (asked of the core, not listed here).
-_KDS_ONLY = frozenset(_core.channel_names("kds")) - frozenset(
-    _core.channel_names("conventional")
-)
+_KDS_ONLY = frozenset(_core.channel_names("kds")) - frozenset(_core.channel_names("conventional"))
 
 
 def _resolve(

@@ -31,7 +31,10 @@ __all__ = [
 ]
 
 _LABEL = {"kds": "VKDS", "conventional": "VCS"}
-_STYLE: dict[str, dict[str, str]] = {"conventional": {"color": "tab:blue", "ls": "--"}, "kds": {"color": "tab:red", "ls": "-"}}
+_STYLE: dict[str, dict[str, str]] = {
+    "conventional": {"color": "tab:blue", "ls": "--"},
+    "kds": {"color": "tab:red", "ls": "-"},
+}
 
 
 def _label(r: SimResult) -> str:
