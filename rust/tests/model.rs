@@ -274,7 +274,7 @@ fn symmetric_bounce_input_produces_no_roll() {
     use kds::signal::InputSignal;
     // The product's RK4 path, sampled every step; the bump sampled on the half-step grid the
     // stages see.
-    let (dt, t_end) = (1e-4, 0.2);
+    let (dt, t_end) = (1e-4f64, 0.2f64);
     let n = (t_end / (0.5 * dt)).round() as usize + 1;
     let mut values = vec![0.0; n * 5];
     for k in 0..n {

@@ -108,6 +108,10 @@ impl<'s, S: System> Stepper<'s, S> {
 
     /// The first step when none is given: a fraction of the time a first-order move needs to
     /// change the state by its tolerance (Hairer's HINIT, first part).
+    #[expect(
+        clippy::needless_range_loop,
+        reason = "the state index runs over several stage buffers at once"
+    )]
     fn initial_step(&self, x: &[f64; BUF], ctl: &Control<'_>, sample_dt: f64) -> f64 {
         let n = self.n;
         let (mut d0, mut d1) = (0.0f64, 0.0f64);
@@ -126,6 +130,10 @@ impl<'s, S: System> Stepper<'s, S> {
 
     /// Stages 2..7 of a step h from (t, x), leaving the 5th-order solution in `x_new`;
     /// returns the RMS error of the embedded 4th-order solution scaled by the tolerance.
+    #[expect(
+        clippy::needless_range_loop,
+        reason = "the state index runs over several stage buffers at once"
+    )]
     fn attempt(
         &mut self,
         x: &[f64; BUF],
@@ -153,8 +161,7 @@ impl<'s, S: System> Stepper<'s, S> {
             } else {
                 last_rate = r;
             }
-            self.sys
-                .rhs(&self.stage[..n], &u, &r, &mut self.k[s][..n]);
+            self.sys.rhs(&self.stage[..n], &u, &r, &mut self.k[s][..n]);
             if s == 6 {
                 self.x_new[..n].copy_from_slice(&self.stage[..n]);
             }
@@ -237,7 +244,12 @@ pub(crate) fn dopri_run<S: System>(
 ) -> Result<Trajectory> {
     let (n, t_end) = (sys.n(), span.t_end);
     let samples = sample_times(t_end, span.sample_dt);
-    let mut rec = Recorder::new(sys.n_model(), samples.len(), n > sys.n_model(), span.precharge);
+    let mut rec = Recorder::new(
+        sys.n_model(),
+        samples.len(),
+        n > sys.n_model(),
+        span.precharge,
+    );
     let (mut cursor, mut out_cursor) = (input.cursor(), input.cursor());
     rec.record(sys, 0.0, &x[..], &mut out_cursor);
     let mut next_sample = 1;

@@ -628,12 +628,20 @@ mod tests {
     #[test]
     fn options_are_checked_by_name() {
         let mut o = SimOptions::new(Method::Exact, Dynamics::Nonlinear, 1.0, 1e-3);
-        assert!(o.validate().unwrap_err().to_string().contains("dynamics='linear'"));
+        assert!(o
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("dynamics='linear'"));
         o.method = Method::Rk4;
         o.rtol = -1.0;
         assert!(o.validate().unwrap_err().to_string().starts_with("rtol"));
         o.rtol = 1e-6;
         o.sample_dt = 0.0;
-        assert!(o.validate().unwrap_err().to_string().starts_with("sample_dt"));
+        assert!(o
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .starts_with("sample_dt"));
     }
 }

@@ -4,8 +4,8 @@
 //! produces both the names and the values, so they cannot drift apart.
 
 use super::{Model, GRAVITY, N_INPUTS, STATIONS, WHEEL};
-use crate::params::{Params, Suspension};
 use crate::error::Result;
+use crate::params::{Params, Suspension};
 
 /// Channels of a history: names and one column (over the samples) per name.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -76,10 +76,15 @@ impl Model {
             let rows = k * ns..(k + 1) * ns;
             let u = &inputs[k * N_INPUTS..(k + 1) * N_INPUTS];
             let mut c = 0;
-            self.walk(&states[rows.clone()], &derivatives[rows], u, &mut |_, value| {
-                columns[c].push(value);
-                c += 1;
-            });
+            self.walk(
+                &states[rows.clone()],
+                &derivatives[rows],
+                u,
+                &mut |_, value| {
+                    columns[c].push(value);
+                    c += 1;
+                },
+            );
         }
         Channels { names, columns }
     }
@@ -121,7 +126,11 @@ impl Model {
         put(Name::Plain("warp_moment"), warp);
         put(Name::Plain("M_x"), u[4]);
         // a_y = M_x / (m_s h) is undefined without a roll-centre height.
-        let a_y = if p.h != 0.0 { u[4] / (p.m_s * p.h) } else { f64::NAN };
+        let a_y = if p.h != 0.0 {
+            u[4] / (p.m_s * p.h)
+        } else {
+            f64::NAN
+        };
         put(Name::Plain("lateral_acceleration"), a_y);
         if self.is_kds() {
             self.walk_hydraulics(x, &tau, put);

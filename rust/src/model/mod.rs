@@ -4,18 +4,21 @@
 //! x = [q, q̇ (, X_H)] with X_H = [P_ft, P_fb, P_rt, P_rb, P_a1, P_a2, q_ft, q_fb, q_rt, q_rb]
 //! (absolute pressures). Inputs u = [z_gA, z_gB, z_gC, z_gD, M_x].
 //!
-//! The nonlinear right-hand side is written element by element (springs, tyres, bars, cylinders,
-//! lines, accumulators): it is the hot loop. The linear matrices are assembled separately from the
-//! quadratic energies, so the test "linearization = finite differences of the RHS" compares two
-//! independent derivations.
+//! This file: the derived constants and the nonlinear right-hand side, written element by
+//! element (springs, tyres, bars, cylinders, lines, accumulators): it is the hot loop. Beside
+//! it: `linear` (the matrices, assembled from the quadratic energies, so the test
+//! "linearization = finite differences of the RHS" compares two independent derivations),
+//! `energy` (stores and power balance) and `channels` (the derived channels of a history).
 
 mod channels;
+mod energy;
+mod linear;
 
 pub use channels::{channel_names, Channels};
+pub use energy::{Energy, PowerBalance};
 
 use crate::error::{KdsError, Result};
 use crate::params::{Params, Suspension};
-use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
 /// Standard gravity (m/s²).
@@ -103,45 +106,9 @@ impl Hydraulics {
 
     /// The fluid's compressive "effort" E (exp(p/E) - 1) ≈ p: the energy per unit volume a flow
     /// carries out of a chamber of gauge pressure p (see `Model::power_balance`).
-    fn effort(&self, gauge: f64) -> f64 {
+    pub(crate) fn effort(&self, gauge: f64) -> f64 {
         self.bulk_modulus * (gauge / self.bulk_modulus).exp_m1()
     }
-}
-
-/// Energy stored in the vehicle, by store (J).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Energy {
-    pub kinetic: f64,
-    pub springs: f64,
-    pub tyres: f64,
-    pub bars: f64,
-    pub line_kinetic: f64,
-    pub fluid: f64,
-    pub gas: f64,
-}
-
-impl Energy {
-    pub fn total(&self) -> f64 {
-        self.kinetic
-            + self.springs
-            + self.tyres
-            + self.bars
-            + self.line_kinetic
-            + self.fluid
-            + self.gas
-    }
-}
-
-/// The terms of dE/dt = input - dissipation - compressibility_flux (W).
-///
-/// `compressibility_flux` = Σ_j q_j (E(e^{p_j/E} − 1) − p_j) ≈ Σ q_j p_j²/2E: the compression
-/// energy the fluid leaving a chamber carries into the lines and accumulators, which MODEL.md
-/// treats as incompressible. It is the exact, small price of that modelling choice.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PowerBalance {
-    pub input: f64,
-    pub dissipation: f64,
-    pub compressibility_flux: f64,
 }
 
 /// One vehicle, validated and with its derived constants.
@@ -412,247 +379,5 @@ impl Model {
             dh[Q_FT + j] = (drop - hy.resistance * flow - hy.quadratic_loss * flow * flow.abs())
                 * inv_inertance;
         }
-    }
-
-    /// Energy stored at state `x` with road heights `u[0..4]`.
-    pub fn energy(&self, x: &[f64], u: &[f64]) -> Energy {
-        let nq = self.n_q();
-        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
-        let mass: Vec<f64> = self.inverse_mass[..nq].iter().map(|m| 1.0 / m).collect();
-        let delta = self.compressions(q);
-        let mut e = Energy {
-            kinetic: 0.5 * (0..nq).map(|j| mass[j] * v[j] * v[j]).sum::<f64>(),
-            springs: 0.5
-                * (0..4)
-                    .map(|i| self.spring_rate[i] * delta[i] * delta[i])
-                    .sum::<f64>(),
-            tyres: 0.5
-                * (0..4)
-                    .map(|i| self.tyre_rate * (q[WHEEL + i] - u[i]).powi(2))
-                    .sum::<f64>(),
-            ..Energy::default()
-        };
-        match self.suspension {
-            Suspension::Conventional => {
-                e.bars = 0.5
-                    * (0..2)
-                        .map(|a| self.bar_rate[a] * (delta[2 * a] - delta[2 * a + 1]).powi(2))
-                        .sum::<f64>();
-            }
-            Suspension::Kds => {
-                let tau = self.half_bar_torques(q, &delta);
-                e.bars = 0.5
-                    * (0..4)
-                        .map(|i| tau[i] * tau[i] / self.half_bar_stiffness[i])
-                        .sum::<f64>();
-                let hy = &self.hydraulics;
-                let hs = &x[2 * nq..];
-                e.line_kinetic =
-                    0.5 * hy.inertance * hs[Q_FT..Q_FT + 4].iter().map(|f| f * f).sum::<f64>();
-                for axle in 0..2 {
-                    let volumes = hy.chamber_volumes(self.stroke(x, axle));
-                    for (side, volume) in volumes.iter().enumerate() {
-                        let gauge = hs[P_FT + 2 * axle + side] - hy.mean_pressure;
-                        let ratio = gauge / hy.bulk_modulus;
-                        // Barotropic fluid ρ ∝ exp(p/E): internal energy V E (e^{p/E} − 1 − p/E).
-                        e.fluid += volume * hy.bulk_modulus * (ratio.exp_m1() - ratio);
-                    }
-                }
-                for acc in 0..2 {
-                    e.gas += self.gas_energy(hs[P_A1 + acc]);
-                }
-            }
-        }
-        e
-    }
-
-    /// Work done on one accumulator's gas from V_g0 at P_0, less the P_0 ΔV of the reference.
-    pub fn gas_energy(&self, pressure: f64) -> f64 {
-        let hy = &self.hydraulics;
-        let (p0, v0, n) = (hy.mean_pressure, hy.gas_volume, hy.polytropic_index);
-        let v = hy.gas_volume_at(pressure);
-        let compression_work = if (n - 1.0).abs() < 1e-9 {
-            p0 * v0 * (pressure / p0).ln()
-        } else {
-            (pressure * v - p0 * v0) / (n - 1.0)
-        };
-        compression_work - p0 * (v0 - v)
-    }
-
-    /// Input power, dissipation and compressibility flux at state `x`, with inputs `u` and input
-    /// rates `u_rate` (road velocities; the roll-moment rate is not used).
-    pub fn power_balance(&self, x: &[f64], u: &[f64], u_rate: &[f64]) -> PowerBalance {
-        let nq = self.n_q();
-        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
-        let delta_rate = self.compressions(v);
-        let mut pb = PowerBalance {
-            input: u[4] * v[2]
-                + (0..4)
-                    .map(|i| self.tyre_rate * (u[i] - q[WHEEL + i]) * u_rate[i])
-                    .sum::<f64>(),
-            dissipation: (0..4)
-                .map(|i| self.damping[i] * delta_rate[i] * delta_rate[i])
-                .sum(),
-            compressibility_flux: 0.0,
-        };
-        if self.is_kds() {
-            let hy = &self.hydraulics;
-            let hs = &x[2 * nq..];
-            let effort = |j: usize| hy.effort(hs[P_FT + j] - hy.mean_pressure);
-            for j in 0..N_CHAMBERS {
-                let flow = hs[Q_FT + j];
-                pb.dissipation +=
-                    hy.resistance * flow * flow + hy.quadratic_loss * flow.abs().powi(3);
-                pb.compressibility_flux += flow * (effort(j) - (hs[P_FT + j] - hy.mean_pressure));
-            }
-            for axle in 0..2 {
-                let (top, bottom) = (2 * axle, 2 * axle + 1);
-                let leak = (hs[top] - hs[bottom]) * hy.leak_conductance;
-                pb.dissipation += leak * (effort(top) - effort(bottom));
-            }
-        }
-        pb
-    }
-
-    // ---- linear model ------------------------------------------------------------------------
-
-    /// Rows of δ = T q: δ_i = z_i − z_s − x_i θ − y_i φ.
-    fn compression_rows(&self) -> DMatrix<f64> {
-        let mut t = DMatrix::zeros(4, self.n_q());
-        for i in 0..4 {
-            t[(i, 0)] = -1.0;
-            t[(i, 1)] = -self.station_x[i];
-            t[(i, 2)] = -self.station_y[i];
-            t[(i, WHEEL + i)] = 1.0;
-        }
-        t
-    }
-
-    pub fn mass_matrix(&self) -> DMatrix<f64> {
-        DMatrix::from_diagonal(&nalgebra::DVector::from_iterator(
-            self.n_q(),
-            self.inverse_mass[..self.n_q()].iter().map(|m| 1.0 / m),
-        ))
-    }
-
-    /// K from the potential energy ½ qᵀ K q (springs, tyres, bars).
-    pub fn stiffness_matrix(&self) -> DMatrix<f64> {
-        let t = self.compression_rows();
-        let mut k = t.transpose()
-            * DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.spring_rate))
-            * &t;
-        for i in 0..4 {
-            k[(WHEEL + i, WHEEL + i)] += self.tyre_rate;
-        }
-        match self.suspension {
-            Suspension::Conventional => {
-                for axle in 0..2 {
-                    let r = t.row(2 * axle) - t.row(2 * axle + 1);
-                    k += self.bar_rate[axle] * r.transpose() * r;
-                }
-            }
-            Suspension::Kds => {
-                for i in 0..4 {
-                    let mut r = t.row(i) / self.params.l_1;
-                    r[BETA + i] -= 1.0;
-                    k += self.half_bar_stiffness[i] * r.transpose() * r;
-                }
-            }
-        }
-        k
-    }
-
-    /// C from the dissipation function ½ q̇ᵀ C q̇ (dampers).
-    pub fn damping_matrix(&self) -> DMatrix<f64> {
-        let t = self.compression_rows();
-        t.transpose()
-            * DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.damping))
-            * &t
-    }
-
-    /// G (n_q × 4): generalized force per unit gauge pressure of chambers [ft, fb, rt, rb].
-    pub fn pressure_force_matrix(&self) -> DMatrix<f64> {
-        let mut g = DMatrix::zeros(self.n_q(), if self.is_kds() { N_CHAMBERS } else { 0 });
-        if self.is_kds() {
-            let (l_2, hy) = (self.params.l_2, &self.hydraulics);
-            for axle in 0..2 {
-                let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
-                let (top, bottom) = (2 * axle, 2 * axle + 1);
-                g[(bl, top)] = -l_2 * hy.area_top;
-                g[(br, top)] = l_2 * hy.area_top;
-                g[(bl, bottom)] = l_2 * hy.area_bottom;
-                g[(br, bottom)] = -l_2 * hy.area_bottom;
-            }
-        }
-        g
-    }
-
-    /// S (4 × n_q): chamber volume-reduction rate per unit q̇ (A_t ẋ_f, −A_b ẋ_f, A_t ẋ_r, −A_b ẋ_r).
-    pub fn volume_rate_matrix(&self) -> DMatrix<f64> {
-        let mut s = DMatrix::zeros(if self.is_kds() { N_CHAMBERS } else { 0 }, self.n_q());
-        if self.is_kds() {
-            let (l_2, hy) = (self.params.l_2, &self.hydraulics);
-            for axle in 0..2 {
-                let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
-                let (top, bottom) = (2 * axle, 2 * axle + 1);
-                s[(top, bl)] = hy.area_top * l_2;
-                s[(top, br)] = -hy.area_top * l_2;
-                s[(bottom, bl)] = -hy.area_bottom * l_2;
-                s[(bottom, br)] = hy.area_bottom * l_2;
-            }
-        }
-        s
-    }
-
-    /// H_l (4 × 4): leakage conductance couplings of top and bottom of each cylinder.
-    pub fn leakage_matrix(&self) -> DMatrix<f64> {
-        let g = self.hydraulics.leak_conductance;
-        let mut h = DMatrix::zeros(N_CHAMBERS, N_CHAMBERS);
-        for axle in 0..2 {
-            let (t, b) = (2 * axle, 2 * axle + 1);
-            h[(t, t)] = g;
-            h[(b, b)] = g;
-            h[(t, b)] = -g;
-            h[(b, t)] = -g;
-        }
-        h
-    }
-
-    /// ẋ = A (x − x_eq) + B u about the static equilibrium (K_v = 0, V = V_c0, C_a).
-    pub fn linearize(&self) -> (DMatrix<f64>, DMatrix<f64>) {
-        let (nq, nx) = (self.n_q(), self.n_states());
-        let mut a = DMatrix::zeros(nx, nx);
-        let mut b = DMatrix::zeros(nx, N_INPUTS);
-        let inv_m =
-            DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&self.inverse_mass[..nq]));
-        a.view_mut((0, nq), (nq, nq)).fill_with_identity();
-        a.view_mut((nq, 0), (nq, nq))
-            .copy_from(&(-&inv_m * self.stiffness_matrix()));
-        a.view_mut((nq, nq), (nq, nq))
-            .copy_from(&(-&inv_m * self.damping_matrix()));
-        for i in 0..4 {
-            b[(nq + WHEEL + i, i)] = self.tyre_rate * self.inverse_mass[WHEEL + i];
-        }
-        b[(nq + 2, 4)] = self.inverse_mass[2];
-        if self.is_kds() {
-            let hy = &self.hydraulics;
-            let h = self.hydraulic_offset();
-            a.view_mut((nq, h), (nq, N_CHAMBERS))
-                .copy_from(&(&inv_m * self.pressure_force_matrix()));
-            let stiff = hy.bulk_modulus / hy.chamber_volume;
-            a.view_mut((h, nq), (N_CHAMBERS, nq))
-                .copy_from(&(stiff * self.volume_rate_matrix()));
-            a.view_mut((h, h), (N_CHAMBERS, N_CHAMBERS))
-                .copy_from(&(-stiff * self.leakage_matrix()));
-            for j in 0..N_CHAMBERS {
-                a[(h + j, h + Q_FT + j)] = -stiff;
-                let (flow, acc) = (h + Q_FT + j, h + P_A1 + j % 2);
-                a[(flow, h + j)] = 1.0 / hy.inertance;
-                a[(flow, acc)] = -1.0 / hy.inertance;
-                a[(flow, flow)] = -hy.resistance / hy.inertance;
-                a[(acc, flow)] = 1.0 / hy.compliance;
-            }
-        }
-        (a, b)
     }
 }

@@ -6,8 +6,8 @@ use super::{to_pyerr, PyModel};
 use crate::error::KdsError;
 use crate::integrate::{
     default_dt, rk4_stability_limit, simulate, simulate_many, Dynamics, EnergyTrack, Method,
-    SimOptions, SimWarning, StabilityLimit, Stats, Trajectory, DEFAULT_MAX_STEPS,
-    DEFAULT_RTOL, DEFAULT_SAMPLE_DT, RK4_STEPS,
+    SimOptions, SimWarning, StabilityLimit, Stats, Trajectory, DEFAULT_MAX_STEPS, DEFAULT_RTOL,
+    DEFAULT_SAMPLE_DT, RK4_STEPS,
 };
 use crate::model::{channel_names as names_of, Model, GRAVITY, N_INPUTS};
 use crate::params::Suspension;
@@ -40,7 +40,13 @@ fn owned_2d(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<f64>> {
 
 /// The options of a run, checked at construction (each error names its option). Times in s.
 /// `t_end` None: the end of the input series (a batch job's own t_end replaces it).
-#[pyclass(frozen, eq, skip_from_py_object, module = "kds._core", name = "SimOptions")]
+#[pyclass(
+    frozen,
+    eq,
+    skip_from_py_object,
+    module = "kds._core",
+    name = "SimOptions"
+)]
 #[derive(Clone, PartialEq)]
 pub struct PySimOptions {
     inner: SimOptions,
@@ -186,7 +192,13 @@ impl PySimOptions {
 // ---- stability limit -------------------------------------------------------------------------
 
 /// The largest stable RK4 step of a vehicle's linear model and the mode that sets it.
-#[pyclass(frozen, eq, skip_from_py_object, module = "kds._core", name = "StabilityLimit")]
+#[pyclass(
+    frozen,
+    eq,
+    skip_from_py_object,
+    module = "kds._core",
+    name = "StabilityLimit"
+)]
 #[derive(Clone, PartialEq)]
 pub struct PyStabilityLimit {
     inner: StabilityLimit,
@@ -365,7 +377,10 @@ impl PyTrajectory {
         let d = PyDict::new(py);
         d.set_item("stored", PyArray1::from_slice(py, &e.stored))?;
         d.set_item("work_input", PyArray1::from_slice(py, &e.work_input))?;
-        d.set_item("work_dissipated", PyArray1::from_slice(py, &e.work_dissipated))?;
+        d.set_item(
+            "work_dissipated",
+            PyArray1::from_slice(py, &e.work_dissipated),
+        )?;
         let wc = PyArray1::from_slice(py, &e.work_compressibility);
         d.set_item("work_compressibility", wc)?;
         Ok(Some(d))
@@ -424,11 +439,18 @@ impl PyTrajectory {
             self.inner.t.last().copied().unwrap_or(0.0)
         )
     }
-    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
         let py = slf.py();
         let this = slf.get();
         let tr = &this.inner;
-        let model = Bound::new(py, PyModel { inner: this.model.clone() })?;
+        let model = Bound::new(
+            py,
+            PyModel {
+                inner: this.model.clone(),
+            },
+        )?;
         let energy = match &tr.energy {
             Some(e) => Some((
                 PyArray1::from_slice(py, &e.stored),
