@@ -44,7 +44,8 @@ restoring moment is negative when the roll is positive):
   roll moments, i.e. the twisting moment the body carries between the axles.
 
 Inputs: ``M_x`` (N m), ``lateral_acceleration`` M_x / (m_s h) (m/s², NaN when h = 0). Every
-raw state is a channel too (``z_s``, ``phi_dot``, ``q_ft`` ...). With ``energy=True`` (nonlinear only):
+raw state is a channel too (``z_s``, ``phi_dot``, ``q_ft`` ...). With ``energy=True``
+(nonlinear only):
 ``energy_stored``, ``work_input``, ``work_dissipated``, ``work_compressibility`` (J, integrated
 with the run's own integrator) and ``energy_residual`` = ΔE − W_in + W_diss + W_comp.
 
@@ -63,7 +64,8 @@ import numpy.typing as npt
 
 from kds import _core
 from kds._typing import VehicleLike
-from kds._validation import choice, integer, positive, threads as check_threads
+from kds._validation import choice, integer, positive
+from kds._validation import threads as check_threads
 from kds.errors import InvalidInputError
 from kds.scenarios import Scenario
 
