@@ -1,24 +1,29 @@
-//! Bindings of `road` and `ride`: road synthesis, wheel inputs, spectral and Monte-Carlo RMS.
-//! Validation and conversion only; long work runs with the GIL released.
+//! Bindings of `road` and `ride`: the typed road objects (`RoadSpectrum`, `Road`, `Tracks`,
+//! `MonteCarloOptions`), road synthesis, weightings, spectral and Monte-Carlo RMS, and the
+//! constants the Python layer reads. Validation and conversion only; long work runs with the
+//! GIL released, the Monte Carlo in a pool of its own (`threads=`).
 
 use super::{slice_of, to_pyerr, PyModel};
 use crate::error::KdsError;
 use crate::ride::{
     monte_carlo_rms, output_psd, slowest_decay_time, spectral_rms, MonteCarlo, RideSystem,
-    RoadInput, Weighting,
+    Weighting, DEFAULT_DT, DEFAULT_DURATION, DEFAULT_PANELS, DEFAULT_WARMUP, MAX_SAMPLES,
 };
-use crate::road::{grid_tracks, tracks, CoherenceTable, Sampler, SpatialPsd, Synthesis, Track};
+use crate::road::{
+    class_gd0, grid_tracks, tracks, CoherenceTable, Road, Sampler, SpatialPsd, Synthesis, Track,
+    BAND, CLASSES, COMPONENT_LIMIT, ISO_WAVINESS, MAX_COMPONENTS, MIN_COMPONENTS, N0,
+};
 use num_complex::Complex64;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyType};
 
-fn psd_of(gd0: f64, n0: f64, waviness: f64) -> PyResult<SpatialPsd> {
-    SpatialPsd::new(gd0, n0, waviness).map_err(to_pyerr)
-}
+/// Borrowed (n, gamma) arrays of a coherence table, as Python passes them.
+type CoherenceArg<'py> = Option<(PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>)>;
+/// Owned (n, gamma) arrays, as the getters and `__reduce__` return them.
+type CoherenceArrays<'py> = Option<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)>;
 
-fn coherence_of(
-    table: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
-) -> PyResult<Option<CoherenceTable>> {
+fn coherence_of(table: CoherenceArg<'_>) -> PyResult<Option<CoherenceTable>> {
     match table {
         None => Ok(None),
         Some((n, g)) => CoherenceTable::new(
@@ -28,6 +33,15 @@ fn coherence_of(
         .map(Some)
         .map_err(to_pyerr),
     }
+}
+
+fn coherence_arrays<'py>(py: Python<'py>, t: Option<&CoherenceTable>) -> CoherenceArrays<'py> {
+    t.map(|t| {
+        (
+            PyArray1::from_slice(py, &t.n),
+            PyArray1::from_slice(py, &t.gamma),
+        )
+    })
 }
 
 fn finite(name: &str, v: f64, unit: &str) -> PyResult<f64> {
@@ -41,115 +55,423 @@ fn finite(name: &str, v: f64, unit: &str) -> PyResult<f64> {
     }
 }
 
-/// Sum-of-cosines tracks of one seed: (freq (cycles/m), amplitudes (m, complex) of the left and
-/// right tracks) — the right track shares the left's frequencies only with a coherence.
-#[pyfunction]
-#[pyo3(signature = (gd0, n0, waviness, band_lo, band_hi, components, seed, coherence=None, period=None))]
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
-fn road_tracks<'py>(
-    py: Python<'py>,
-    gd0: f64,
-    n0: f64,
-    waviness: f64,
-    band_lo: f64,
-    band_hi: f64,
-    components: usize,
-    seed: u64,
-    coherence: Option<(PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>)>,
-    period: Option<f64>,
-) -> PyResult<(
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<Complex64>>,
-    Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<Complex64>>,
-)> {
-    let psd = psd_of(gd0, n0, waviness)?;
-    let syn = Synthesis::new((band_lo, band_hi), components).map_err(to_pyerr)?;
-    let coh = coherence_of(coherence)?;
-    if let Some(p) = period {
-        if !(p.is_finite() && p > 0.0 && p * band_hi < 1e8) {
-            return Err(to_pyerr(KdsError::invalid_input(
-                "period",
-                format!("must be finite, > 0 m and below 1e8 / n_hi, got {p}"),
-            )));
+fn owned_f64(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
+    a.as_array().iter().copied().collect()
+}
+
+/// A one-sided spatial displacement PSD G_d(n) = gd0 (n / n0)^(−waviness) (m³), n in cycles/m.
+#[pyclass(frozen, module = "kds._core", name = "RoadSpectrum")]
+#[derive(Clone)]
+pub struct PyRoadSpectrum {
+    inner: SpatialPsd,
+}
+
+#[pymethods]
+impl PyRoadSpectrum {
+    #[new]
+    #[pyo3(signature = (gd0, n0=N0, waviness=ISO_WAVINESS))]
+    fn new(gd0: f64, n0: f64, waviness: f64) -> PyResult<Self> {
+        let inner = SpatialPsd::new(gd0, n0, waviness).map_err(to_pyerr)?;
+        Ok(PyRoadSpectrum { inner })
+    }
+
+    /// The spectrum of ISO 8608 class A..H.
+    #[staticmethod]
+    fn iso(road_class: char) -> PyResult<Self> {
+        let inner = SpatialPsd::iso(road_class).map_err(to_pyerr)?;
+        Ok(PyRoadSpectrum { inner })
+    }
+
+    /// G_d(n_0), m³.
+    #[getter]
+    fn gd0(&self) -> f64 {
+        self.inner.gd0
+    }
+    /// Reference spatial frequency n_0, cycles/m.
+    #[getter]
+    fn n0(&self) -> f64 {
+        self.inner.n0
+    }
+    /// Waviness w.
+    #[getter]
+    fn waviness(&self) -> f64 {
+        self.inner.waviness
+    }
+
+    /// G_d(n) (m³) at spatial frequencies n (cycles/m).
+    fn __call__<'py>(
+        &self,
+        py: Python<'py>,
+        n: PyReadonlyArray1<'py, f64>,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let out: Vec<f64> = n.as_array().iter().map(|&v| self.inner.at(v)).collect();
+        PyArray1::from_vec(py, out)
+    }
+
+    /// One-sided temporal PSD G_d(f / v) / v (m²/Hz) at frequencies f (Hz), speed v (m/s).
+    fn temporal<'py>(
+        &self,
+        py: Python<'py>,
+        f: PyReadonlyArray1<'py, f64>,
+        speed: f64,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let out: Vec<f64> = f
+            .as_array()
+            .iter()
+            .map(|&fi| self.inner.at(fi / speed) / speed)
+            .collect();
+        PyArray1::from_vec(py, out)
+    }
+
+    /// ∫ G_d dn over [a, b] (m²): the displacement variance of that band.
+    fn integral(&self, a: f64, b: f64) -> f64 {
+        self.inner.integral(a, b)
+    }
+
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyType>, (f64, f64, f64))> {
+        let s = slf.get().inner;
+        Ok((slf.get_type(), (s.gd0, s.n0, s.waviness)))
+    }
+
+    fn __repr__(&self) -> String {
+        let s = self.inner;
+        format!(
+            "RoadSpectrum(gd0={:e}, n0={}, waviness={})",
+            s.gd0, s.n0, s.waviness
+        )
+    }
+}
+
+/// The road the four wheels meet: spectrum, speed (m/s), spatial band (cycles/m) and the
+/// left/right coherence table (n, gamma) (None: independent tracks).
+#[pyclass(frozen, module = "kds._core", name = "Road")]
+pub struct PyRoad {
+    inner: Road,
+}
+
+#[pymethods]
+impl PyRoad {
+    #[new]
+    #[pyo3(signature = (spectrum, speed, band=BAND, coherence=None))]
+    fn new(
+        spectrum: &PyRoadSpectrum,
+        speed: f64,
+        band: (f64, f64),
+        coherence: CoherenceArg<'_>,
+    ) -> PyResult<Self> {
+        let coherence = coherence_of(coherence)?;
+        let inner = Road::new(spectrum.inner, band, speed, coherence).map_err(to_pyerr)?;
+        Ok(PyRoad { inner })
+    }
+
+    #[getter]
+    fn spectrum(&self) -> PyRoadSpectrum {
+        PyRoadSpectrum {
+            inner: self.inner.psd,
         }
     }
-    let [l, r] = py.detach(|| {
-        let f = coh.as_ref().map(|t| move |n: f64| t.at(n));
-        let g = f.as_ref().map(|g| g as &dyn Fn(f64) -> f64);
-        match period {
-            Some(p) => grid_tracks(&psd, syn.band, p, seed, g),
-            None => tracks(&psd, &syn, seed, g),
-        }
-    });
-    Ok((
-        PyArray1::from_vec(py, l.freq),
-        PyArray1::from_vec(py, l.amp),
-        PyArray1::from_vec(py, r.freq),
-        PyArray1::from_vec(py, r.amp),
-    ))
+    /// Speed, m/s.
+    #[getter]
+    fn speed(&self) -> f64 {
+        self.inner.speed
+    }
+    /// Spatial band (n_lo, n_hi), cycles/m.
+    #[getter]
+    fn band(&self) -> (f64, f64) {
+        self.inner.band
+    }
+    /// The coherence table (n in cycles/m, gamma), or None for independent tracks.
+    #[getter]
+    fn coherence<'py>(&self, py: Python<'py>) -> CoherenceArrays<'py> {
+        coherence_arrays(py, self.inner.coherence.as_ref())
+    }
+
+    #[expect(
+        clippy::type_complexity,
+        reason = "the constructor's arguments, spelled out"
+    )]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(
+        Bound<'py, PyType>,
+        (PyRoadSpectrum, f64, (f64, f64), CoherenceArrays<'py>),
+    )> {
+        let py = slf.py();
+        let r = &slf.get().inner;
+        Ok((
+            slf.get_type(),
+            (
+                PyRoadSpectrum { inner: r.psd },
+                r.speed,
+                r.band,
+                coherence_arrays(py, r.coherence.as_ref()),
+            ),
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        let r = &self.inner;
+        format!(
+            "Road(gd0={:e} m^3, speed={} m/s, band=({}, {}) cycles/m, coherence={})",
+            r.psd.gd0,
+            r.speed,
+            r.band.0,
+            r.band.1,
+            if r.coherence.is_some() {
+                "table"
+            } else {
+                "None"
+            }
+        )
+    }
+}
+
+/// Options of the Monte-Carlo ride method: time step, recorded duration and discarded
+/// warm-up, all in s.
+#[pyclass(frozen, module = "kds._core", name = "MonteCarloOptions")]
+pub struct PyMonteCarloOptions {
+    inner: MonteCarlo,
+}
+
+#[pymethods]
+impl PyMonteCarloOptions {
+    #[new]
+    #[pyo3(signature = (dt=DEFAULT_DT, duration=DEFAULT_DURATION, warmup=DEFAULT_WARMUP))]
+    fn new(dt: f64, duration: f64, warmup: f64) -> PyResult<Self> {
+        let inner = MonteCarlo::new(dt, duration, warmup).map_err(to_pyerr)?;
+        Ok(PyMonteCarloOptions { inner })
+    }
+    /// Time step, s.
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt
+    }
+    /// Recorded time per seed, s.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.inner.duration
+    }
+    /// Discarded start, s.
+    #[getter]
+    fn warmup(&self) -> f64 {
+        self.inner.warmup
+    }
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(Bound<'py, PyType>, (f64, f64, f64))> {
+        let o = slf.get().inner;
+        Ok((slf.get_type(), (o.dt, o.duration, o.warmup)))
+    }
+    fn __repr__(&self) -> String {
+        let o = self.inner;
+        format!(
+            "MonteCarloOptions(dt={}, duration={}, warmup={})",
+            o.dt, o.duration, o.warmup
+        )
+    }
+}
+
+/// The left and right sum-of-cosines tracks of one seed: z(x) = Re Σ c_k exp(j 2π n_k x), with
+/// spatial frequencies n_k (cycles/m) and complex amplitudes c_k (m).
+#[pyclass(frozen, module = "kds._core", name = "Tracks")]
+pub struct PyTracks {
+    left: Track,
+    right: Track,
 }
 
 fn track_of(
     freq: &PyReadonlyArray1<'_, f64>,
     amp: &PyReadonlyArray1<'_, Complex64>,
+    side: &str,
 ) -> PyResult<Track> {
-    let freq = slice_of(freq, "track frequencies")?.to_vec();
-    let amp = amp
-        .as_slice()
-        .map_err(|_| {
-            to_pyerr(KdsError::invalid_input(
-                "track amplitudes",
-                "must be a contiguous complex128 array",
-            ))
-        })?
-        .to_vec();
+    let freq = owned_f64(freq);
+    let amp: Vec<Complex64> = amp.as_array().iter().copied().collect();
     if freq.len() != amp.len() {
         return Err(to_pyerr(KdsError::invalid_input(
-            "track",
-            "frequencies and amplitudes differ in length",
+            format!("{side} track"),
+            format!(
+                "needs as many frequencies as amplitudes, got {} and {}",
+                freq.len(),
+                amp.len()
+            ),
+        )));
+    }
+    if let Some(bad) = freq.iter().find(|n| !n.is_finite()) {
+        return Err(to_pyerr(KdsError::invalid_input(
+            format!("{side} track"),
+            format!("frequencies must be finite (cycles/m), got {bad}"),
         )));
     }
     Ok(Track { freq, amp })
 }
 
-/// Evaluate sum-of-cosines tracks at x_j = x0 + j dx − offsets[i] for output i: returns an
-/// (n_samples, len(offsets)) array; output i uses track i mod (number of tracks).
-#[pyfunction]
-#[pyo3(signature = (tracks, offsets, x0, dx, n_samples))]
-fn sample_tracks<'py>(
-    py: Python<'py>,
-    tracks: Vec<(PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, Complex64>)>,
-    offsets: Vec<f64>,
-    x0: f64,
-    dx: f64,
-    n_samples: usize,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let x0 = finite("x0", x0, "m")?;
-    let dx = finite("dx", dx, "m")?;
-    if tracks.is_empty() || offsets.is_empty() {
-        return Err(to_pyerr(KdsError::invalid_input(
-            "tracks",
-            "need at least one track and one offset",
-        )));
+#[pymethods]
+impl PyTracks {
+    #[new]
+    fn new(
+        freq_left: PyReadonlyArray1<'_, f64>,
+        amp_left: PyReadonlyArray1<'_, Complex64>,
+        freq_right: PyReadonlyArray1<'_, f64>,
+        amp_right: PyReadonlyArray1<'_, Complex64>,
+    ) -> PyResult<Self> {
+        Ok(PyTracks {
+            left: track_of(&freq_left, &amp_left, "left")?,
+            right: track_of(&freq_right, &amp_right, "right")?,
+        })
     }
-    for &o in &offsets {
-        finite("offset", o, "m")?;
+    /// Spatial frequencies of the left track, cycles/m.
+    #[getter]
+    fn freq_left<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.left.freq)
     }
-    let owned: Vec<Track> = tracks
-        .iter()
-        .map(|(f, a)| track_of(f, a))
-        .collect::<PyResult<_>>()?;
-    let m = offsets.len();
-    let data = py.detach(|| {
-        let mut s = Sampler::new(&owned, &offsets, x0, dx);
-        let mut out = vec![0.0; n_samples * m];
-        for row in out.chunks_exact_mut(m) {
-            s.next(row);
+    /// Complex amplitudes of the left track, m.
+    #[getter]
+    fn amp_left<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Complex64>> {
+        PyArray1::from_slice(py, &self.left.amp)
+    }
+    /// Spatial frequencies of the right track, cycles/m.
+    #[getter]
+    fn freq_right<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.right.freq)
+    }
+    /// Complex amplitudes of the right track, m.
+    #[getter]
+    fn amp_right<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<Complex64>> {
+        PyArray1::from_slice(py, &self.right.amp)
+    }
+
+    /// Heights (m) at x_j = x0 + j dx − offsets[i] (m) for output i, output i from track
+    /// [left, right][i % 2], by the three-term recurrence: shape (n_samples, len(offsets)).
+    fn sample<'py>(
+        &self,
+        py: Python<'py>,
+        offsets: Vec<f64>,
+        x0: f64,
+        dx: f64,
+        n_samples: usize,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x0 = finite("x0", x0, "m")?;
+        let dx = finite("dx", dx, "m")?;
+        if offsets.is_empty() {
+            return Err(to_pyerr(KdsError::invalid_input(
+                "offsets",
+                "need at least one offset (m)",
+            )));
         }
-        out
+        for &o in &offsets {
+            finite("offset", o, "m")?;
+        }
+        let pair = [self.left.clone(), self.right.clone()];
+        let m = offsets.len();
+        let data = py.detach(|| {
+            let mut s = Sampler::new(&pair, &offsets, x0, dx);
+            let mut out = vec![0.0; n_samples * m];
+            for row in out.chunks_exact_mut(m) {
+                s.next(row);
+            }
+            out
+        });
+        PyArray1::from_vec(py, data).reshape([n_samples, m])
+    }
+
+    /// Direct evaluation (no recurrence) of the "left" or "right" track at positions x (m).
+    #[pyo3(signature = (x, side="left"))]
+    fn at<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyReadonlyArray1<'py, f64>,
+        side: &str,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let track = match side {
+            "left" => &self.left,
+            "right" => &self.right,
+            _ => {
+                return Err(to_pyerr(KdsError::invalid_input(
+                    "side",
+                    format!("must be \"left\" or \"right\", got {side:?}"),
+                )))
+            }
+        };
+        let out: Vec<f64> = x.as_array().iter().map(|&xi| track.eval(xi)).collect();
+        Ok(PyArray1::from_vec(py, out))
+    }
+
+    #[expect(
+        clippy::type_complexity,
+        reason = "the constructor's four arrays, spelled out"
+    )]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(
+        Bound<'py, PyType>,
+        (
+            Bound<'py, PyArray1<f64>>,
+            Bound<'py, PyArray1<Complex64>>,
+            Bound<'py, PyArray1<f64>>,
+            Bound<'py, PyArray1<Complex64>>,
+        ),
+    )> {
+        let py = slf.py();
+        let t = slf.get();
+        Ok((
+            slf.get_type(),
+            (
+                t.freq_left(py),
+                t.amp_left(py),
+                t.freq_right(py),
+                t.amp_right(py),
+            ),
+        ))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Tracks({} left and {} right components)",
+            self.left.freq.len(),
+            self.right.freq.len()
+        )
+    }
+}
+
+/// The two sum-of-cosines tracks of one seed. Without `period`: `components` cosines jittered
+/// on equal bins of the band; with it, the grid m / period (cycles/m) of the band (the tracks
+/// of the Monte Carlo). The right track shares the left's frequencies only with a coherence.
+#[pyfunction]
+#[pyo3(signature = (spectrum, band, seed, *, components=MIN_COMPONENTS, coherence=None, period=None))]
+fn road_tracks(
+    py: Python<'_>,
+    spectrum: &PyRoadSpectrum,
+    band: (f64, f64),
+    seed: u64,
+    components: usize,
+    coherence: CoherenceArg<'_>,
+    period: Option<f64>,
+) -> PyResult<PyTracks> {
+    let psd = spectrum.inner;
+    let syn = Synthesis::new(band, components).map_err(to_pyerr)?;
+    let coh = coherence_of(coherence)?;
+    if let Some(p) = period {
+        if !(p.is_finite() && p > 0.0 && p * band.1 < 1e8) {
+            return Err(to_pyerr(KdsError::invalid_input(
+                "period",
+                format!("must be finite, > 0 m and below 1e8 / n_hi, got {p} m"),
+            )));
+        }
+    }
+    let [left, right] = py.detach(|| match period {
+        Some(p) => grid_tracks(&psd, syn.band, p, seed, coh.as_ref()),
+        None => tracks(&psd, &syn, seed, coh.as_ref()),
     });
-    PyArray1::from_vec(py, data).reshape([n_samples, m])
+    Ok(PyTracks { left, right })
+}
+
+/// The default number of cosines per track for a profile of `length` m: one per 1/length of
+/// band, clamped to `ROAD_COMPONENT_RANGE`.
+#[pyfunction]
+fn road_default_components(band: (f64, f64), length: f64) -> usize {
+    Synthesis::default_components(band, length)
 }
 
 fn weighting_of(name: Option<&str>) -> PyResult<Weighting> {
@@ -164,11 +486,8 @@ fn weighting_response<'py>(
     f: PyReadonlyArray1<'py, f64>,
 ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
     let w = Weighting::parse(name).map_err(to_pyerr)?;
-    let f = slice_of(&f, "f")?;
-    Ok(PyArray1::from_vec(
-        py,
-        f.iter().map(|&fi| w.response(fi)).collect(),
-    ))
+    let out: Vec<Complex64> = f.as_array().iter().map(|&fi| w.response(fi)).collect();
+    Ok(PyArray1::from_vec(py, out))
 }
 
 /// The analog sections of a weighting: list of ([b2, b1, b0], [1, a1, a0]) in s (rad/s).
@@ -177,124 +496,68 @@ fn weighting_sections(name: &str) -> PyResult<Vec<([f64; 3], [f64; 3])>> {
     Ok(Weighting::parse(name).map_err(to_pyerr)?.sections())
 }
 
-struct RoadArgs {
-    psd: SpatialPsd,
-    band: (f64, f64),
-    speed: f64,
-    coherence: Option<CoherenceTable>,
-}
-
-impl RoadArgs {
-    fn with<R>(&self, f: impl FnOnce(&RoadInput) -> R) -> R {
-        let g = self.coherence.as_ref().map(|t| move |n: f64| t.at(n));
-        let road = RoadInput {
-            psd: self.psd,
-            band: self.band,
-            speed: self.speed,
-            coherence: g.as_ref().map(|g| g as &(dyn Fn(f64) -> f64 + Sync)),
-        };
-        f(&road)
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn road_args(
-    gd0: f64,
-    n0: f64,
-    waviness: f64,
-    band: (f64, f64),
-    speed: f64,
-    coherence: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
-) -> PyResult<RoadArgs> {
-    Ok(RoadArgs {
-        psd: psd_of(gd0, n0, waviness)?,
-        band,
-        speed,
-        coherence: coherence_of(coherence)?,
-    })
-}
-
-/// Exact RMS (m/s²) of the (weighted) body-point acceleration on the road at `speed` (m/s).
+/// Exact RMS (m/s²) of the (weighted) acceleration of the body point (x, y) (m from the CG;
+/// None: the CG) on `road`.
 #[pyfunction]
-#[pyo3(signature = (model, gd0, n0, waviness, band, speed, weighting=None, point=None, coherence=None, panels=crate::ride::DEFAULT_PANELS))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (model, road, *, weighting=None, point=None, panels=DEFAULT_PANELS))]
 fn ride_spectral_rms(
     py: Python<'_>,
     model: &PyModel,
-    gd0: f64,
-    n0: f64,
-    waviness: f64,
-    band: (f64, f64),
-    speed: f64,
+    road: &PyRoad,
     weighting: Option<&str>,
     point: Option<(f64, f64)>,
-    coherence: Option<(PyReadonlyArray1<'_, f64>, PyReadonlyArray1<'_, f64>)>,
     panels: usize,
 ) -> PyResult<f64> {
     let w = weighting_of(weighting)?;
-    let args = road_args(gd0, n0, waviness, band, speed, coherence)?;
     let sys = RideSystem::new(&model.inner, point).map_err(to_pyerr)?;
-    py.detach(|| args.with(|road| spectral_rms(&sys, road, w, panels)))
+    py.detach(|| spectral_rms(&sys, &road.inner, w, panels))
         .map_err(to_pyerr)
 }
 
 /// One-sided PSD (m²/s⁴/Hz) of the (weighted) body-point acceleration at frequencies f (Hz).
 #[pyfunction]
-#[pyo3(signature = (model, gd0, n0, waviness, band, speed, f, weighting=None, point=None, coherence=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (model, road, f, *, weighting=None, point=None))]
 fn ride_output_psd<'py>(
     py: Python<'py>,
     model: &PyModel,
-    gd0: f64,
-    n0: f64,
-    waviness: f64,
-    band: (f64, f64),
-    speed: f64,
+    road: &PyRoad,
     f: PyReadonlyArray1<'py, f64>,
     weighting: Option<&str>,
     point: Option<(f64, f64)>,
-    coherence: Option<(PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>)>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let w = weighting_of(weighting)?;
-    let args = road_args(gd0, n0, waviness, band, speed, coherence)?;
     let sys = RideSystem::new(&model.inner, point).map_err(to_pyerr)?;
-    let f = slice_of(&f, "f")?.to_vec();
+    let f = owned_f64(&f);
     let psd = py
-        .detach(|| args.with(|road| output_psd(&sys, road, w, &f)))
+        .detach(|| output_psd(&sys, &road.inner, w, &f))
         .map_err(to_pyerr)?;
     Ok(PyArray1::from_vec(py, psd))
 }
 
-/// Per-seed RMS (m/s²) by Monte Carlo: exact FOH discretization at dt, seeds in parallel.
+/// Per-seed RMS (m/s²) by Monte Carlo: exact FOH discretization at `options.dt`, seeds in
+/// parallel in a pool of `threads` threads (None: `RAYON_NUM_THREADS` or all cores); the
+/// results do not depend on the thread count.
 #[pyfunction]
-#[pyo3(signature = (model, gd0, n0, waviness, band, speed, seeds, dt, duration, warmup, weighting=None, point=None, coherence=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (model, road, seeds, options=None, *, weighting=None, point=None, threads=None))]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "a Python signature: the optional ones are keyword-only"
+)]
 fn ride_monte_carlo<'py>(
     py: Python<'py>,
     model: &PyModel,
-    gd0: f64,
-    n0: f64,
-    waviness: f64,
-    band: (f64, f64),
-    speed: f64,
+    road: &PyRoad,
     seeds: Vec<u64>,
-    dt: f64,
-    duration: f64,
-    warmup: f64,
+    options: Option<&PyMonteCarloOptions>,
     weighting: Option<&str>,
     point: Option<(f64, f64)>,
-    coherence: Option<(PyReadonlyArray1<'py, f64>, PyReadonlyArray1<'py, f64>)>,
+    threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let w = weighting_of(weighting)?;
-    let args = road_args(gd0, n0, waviness, band, speed, coherence)?;
     let sys = RideSystem::new(&model.inner, point).map_err(to_pyerr)?;
-    let opts = MonteCarlo {
-        dt,
-        duration,
-        warmup,
-    };
+    let opts = options.map_or_else(MonteCarlo::default, |o| o.inner);
     let rms = py
-        .detach(|| args.with(|road| monte_carlo_rms(&sys, road, w, &opts, &seeds)))
+        .detach(|| monte_carlo_rms(&sys, &road.inner, w, &opts, &seeds, threads))
         .map_err(to_pyerr)?;
     Ok(PyArray1::from_vec(py, rms))
 }
@@ -306,14 +569,40 @@ fn ride_slowest_decay_time(model: &PyModel) -> PyResult<f64> {
     Ok(slowest_decay_time(&sys))
 }
 
+/// The constants of `road` and `ride` the Python layer reads (it restates none of them).
+fn add_constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    let classes = PyDict::new(py);
+    for c in CLASSES {
+        classes.set_item(c.to_string(), class_gd0(c).map_err(to_pyerr)?)?;
+    }
+    m.add("ROAD_CLASSES", classes)?;
+    m.add("ROAD_N0", N0)?;
+    m.add("ROAD_BAND", BAND)?;
+    m.add("ROAD_WAVINESS", ISO_WAVINESS)?;
+    m.add("ROAD_COMPONENT_RANGE", (MIN_COMPONENTS, MAX_COMPONENTS))?;
+    m.add("ROAD_COMPONENT_LIMIT", COMPONENT_LIMIT)?;
+    m.add("RIDE_DEFAULT_DT", DEFAULT_DT)?;
+    m.add("RIDE_DEFAULT_DURATION", DEFAULT_DURATION)?;
+    m.add("RIDE_DEFAULT_WARMUP", DEFAULT_WARMUP)?;
+    m.add("RIDE_SPECTRAL_PANELS", DEFAULT_PANELS)?;
+    m.add("RIDE_MAX_SAMPLES", MAX_SAMPLES)?;
+    m.add("RIDE_WEIGHTINGS", Weighting::NAMES)?;
+    Ok(())
+}
+
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyRoadSpectrum>()?;
+    m.add_class::<PyRoad>()?;
+    m.add_class::<PyMonteCarloOptions>()?;
+    m.add_class::<PyTracks>()?;
     m.add_function(wrap_pyfunction!(road_tracks, m)?)?;
-    m.add_function(wrap_pyfunction!(sample_tracks, m)?)?;
+    m.add_function(wrap_pyfunction!(road_default_components, m)?)?;
     m.add_function(wrap_pyfunction!(weighting_response, m)?)?;
     m.add_function(wrap_pyfunction!(weighting_sections, m)?)?;
     m.add_function(wrap_pyfunction!(ride_spectral_rms, m)?)?;
     m.add_function(wrap_pyfunction!(ride_output_psd, m)?)?;
     m.add_function(wrap_pyfunction!(ride_monte_carlo, m)?)?;
     m.add_function(wrap_pyfunction!(ride_slowest_decay_time, m)?)?;
-    Ok(())
+    add_constants(m)
 }

@@ -1,0 +1,120 @@
+//! The spectral (exact) ride RMS: S_y = |W|² G_t (|h_L|² + |h_R|² + 2 γ Re(h_L h_R*)) over the
+//! band, by Gauss–Legendre on log-spaced panels.
+
+use super::system::{FrequencyResponse, RideSystem};
+use super::weighting::Weighting;
+use crate::error::{KdsError, Result};
+use crate::road::Road;
+use num_complex::Complex64;
+use std::f64::consts::PI;
+
+/// Gauss–Legendre nodes and weights on [−1, 1] (8 points).
+const GL8: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (0.960_289_856_497_536_2, 0.101_228_536_290_376_26),
+];
+
+/// Default number of log-spaced panels for the spectral integral (8 nodes each). Doubling it
+/// changes the preset's results by < 1e-9 relative (see the tests).
+pub const DEFAULT_PANELS: usize = 256;
+
+/// One-sided PSD of the output (m²/s⁴/Hz) at temporal frequencies `f` (Hz).
+pub fn output_psd(
+    sys: &RideSystem,
+    road: &Road,
+    weighting: Weighting,
+    f: &[f64],
+) -> Result<Vec<f64>> {
+    road.check()?;
+    let fr = FrequencyResponse::new(sys);
+    let mut work = Vec::new();
+    f.iter()
+        .map(|&fi| psd_at(&fr, sys, road, weighting, fi, &mut work))
+        .collect()
+}
+
+fn psd_at(
+    fr: &FrequencyResponse,
+    sys: &RideSystem,
+    road: &Road,
+    weighting: Weighting,
+    f: f64,
+    work: &mut Vec<Complex64>,
+) -> Result<f64> {
+    if !(f.is_finite() && f > 0.0) {
+        return Err(KdsError::invalid_input(
+            "frequency",
+            format!("must be finite and > 0 Hz, got {f}"),
+        ));
+    }
+    let h = fr.at(f, work)?;
+    let delay = Complex64::from_polar(1.0, -2.0 * PI * f * sys.wheelbase / road.speed);
+    let (hl, hr) = (h[0] + h[2] * delay, h[1] + h[3] * delay);
+    let gamma = road.gamma(f / road.speed);
+    let gt = road.psd.at(f / road.speed) / road.speed;
+    let w2 = weighting.response(f).norm_sqr();
+    Ok(w2 * gt * (hl.norm_sqr() + hr.norm_sqr() + 2.0 * gamma * (hl * hr.conj()).re))
+}
+
+/// RMS of the output over the band, exact for the linear model (m/s²).
+pub fn spectral_rms(
+    sys: &RideSystem,
+    road: &Road,
+    weighting: Weighting,
+    panels: usize,
+) -> Result<f64> {
+    road.check()?;
+    if panels == 0 {
+        return Err(KdsError::invalid_input("panels", "must be > 0"));
+    }
+    let fr = FrequencyResponse::new(sys);
+    let (f_lo, f_hi) = (road.band.0 * road.speed, road.band.1 * road.speed);
+    let (u_lo, u_hi) = (f_lo.ln(), f_hi.ln());
+    let du = (u_hi - u_lo) / panels as f64;
+    let mut work = Vec::new();
+    let mut total = 0.0;
+    // ∫ S(f) df = ∫ S(e^u) e^u du: log panels follow the resonances' constant relative width.
+    for p in 0..panels {
+        let mid = u_lo + (p as f64 + 0.5) * du;
+        for (xi, wi) in GL8 {
+            let f = (mid + 0.5 * du * xi).exp();
+            total += wi * 0.5 * du * f * psd_at(&fr, sys, road, weighting, f, &mut work)?;
+        }
+    }
+    Ok(total.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::road::{SpatialPsd, BAND};
+    use crate::{Model, Params, Suspension};
+
+    fn vkds() -> Model {
+        Model::new(Suspension::Kds, Params::paper()).unwrap()
+    }
+
+    #[test]
+    fn spectral_integral_has_converged() {
+        let sys = RideSystem::new(&vkds(), None).unwrap();
+        let road = Road::new(SpatialPsd::iso('C').unwrap(), BAND, 25.0, None).unwrap();
+        let r1 = spectral_rms(&sys, &road, Weighting::Wk, DEFAULT_PANELS).unwrap();
+        let r2 = spectral_rms(&sys, &road, Weighting::Wk, 4 * DEFAULT_PANELS).unwrap();
+        assert!((r1 / r2 - 1.0).abs() < 1e-9, "{r1} {r2}");
+    }
+
+    #[test]
+    fn bad_speed_is_refused() {
+        let sys = RideSystem::new(&vkds(), None).unwrap();
+        let mut road = Road::new(SpatialPsd::iso('A').unwrap(), BAND, 1.0, None).unwrap();
+        road.speed = -1.0;
+        assert!(spectral_rms(&sys, &road, Weighting::None, 10).is_err());
+        assert!(Road::new(SpatialPsd::iso('A').unwrap(), BAND, -1.0, None).is_err());
+    }
+}
