@@ -73,63 +73,126 @@ def modal_lumped_poles(model: Model) -> _C128: ...
 
 # ---- roads and ride comfort (rust/src/python/ride.rs) ----------------------------------------
 
+ROAD_CLASSES: dict[str, float]
+ROAD_N0: float
+ROAD_BAND: tuple[float, float]
+ROAD_WAVINESS: float
+ROAD_COMPONENT_RANGE: tuple[int, int]
+ROAD_COMPONENT_LIMIT: int
+RIDE_DEFAULT_DT: float
+RIDE_DEFAULT_DURATION: float
+RIDE_DEFAULT_WARMUP: float
+RIDE_SPECTRAL_PANELS: int
+RIDE_MAX_SAMPLES: int
+RIDE_WEIGHTINGS: list[str]
+
 _Coherence = tuple[_F64, _F64] | None
 
+@final
+class RoadSpectrum:
+    def __new__(cls, gd0: float, n0: float = ..., waviness: float = ...) -> RoadSpectrum: ...
+    @staticmethod
+    def iso(road_class: str) -> RoadSpectrum: ...
+    @property
+    def gd0(self) -> float: ...
+    @property
+    def n0(self) -> float: ...
+    @property
+    def waviness(self) -> float: ...
+    def __call__(self, n: _F64) -> _F64: ...
+    def temporal(self, f: _F64, speed: float) -> _F64: ...
+    def integral(self, a: float, b: float) -> float: ...
+    def __reduce__(self) -> tuple[type[RoadSpectrum], tuple[float, float, float]]: ...
+
+@final
+class Road:
+    def __new__(
+        cls,
+        spectrum: RoadSpectrum,
+        speed: float,
+        band: tuple[float, float] = ...,
+        coherence: _Coherence = None,
+    ) -> Road: ...
+    @property
+    def spectrum(self) -> RoadSpectrum: ...
+    @property
+    def speed(self) -> float: ...
+    @property
+    def band(self) -> tuple[float, float]: ...
+    @property
+    def coherence(self) -> _Coherence: ...
+    def __reduce__(
+        self,
+    ) -> tuple[type[Road], tuple[RoadSpectrum, float, tuple[float, float], _Coherence]]: ...
+
+@final
+class MonteCarloOptions:
+    def __new__(
+        cls, dt: float = ..., duration: float = ..., warmup: float = ...
+    ) -> MonteCarloOptions: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def duration(self) -> float: ...
+    @property
+    def warmup(self) -> float: ...
+    def __reduce__(self) -> tuple[type[MonteCarloOptions], tuple[float, float, float]]: ...
+
+@final
+class Tracks:
+    def __new__(
+        cls, freq_left: _F64, amp_left: _C128, freq_right: _F64, amp_right: _C128
+    ) -> Tracks: ...
+    @property
+    def freq_left(self) -> _F64: ...
+    @property
+    def amp_left(self) -> _C128: ...
+    @property
+    def freq_right(self) -> _F64: ...
+    @property
+    def amp_right(self) -> _C128: ...
+    def sample(self, offsets: list[float], x0: float, dx: float, n_samples: int) -> _F64: ...
+    def at(self, x: _F64, side: str = "left") -> _F64: ...
+    def __reduce__(self) -> tuple[type[Tracks], tuple[_F64, _C128, _F64, _C128]]: ...
+
 def road_tracks(
-    gd0: float,
-    n0: float,
-    waviness: float,
-    band_lo: float,
-    band_hi: float,
-    components: int,
+    spectrum: RoadSpectrum,
+    band: tuple[float, float],
     seed: int,
+    *,
+    components: int = ...,
     coherence: _Coherence = None,
     period: float | None = None,
-) -> Any: ...
-def sample_tracks(
-    tracks: list[tuple[_F64, _C128]], offsets: list[float], x0: float, dx: float, n_samples: int
-) -> _F64: ...
+) -> Tracks: ...
+def road_default_components(band: tuple[float, float], length: float) -> int: ...
 def weighting_response(name: str, f: _F64) -> _C128: ...
 def weighting_sections(name: str) -> list[tuple[list[float], list[float]]]: ...
 def ride_spectral_rms(
     model: Model,
-    gd0: float,
-    n0: float,
-    waviness: float,
-    band: tuple[float, float],
-    speed: float,
+    road: Road,
+    *,
     weighting: str | None = None,
     point: tuple[float, float] | None = None,
-    coherence: _Coherence = None,
     panels: int = ...,
 ) -> float: ...
 def ride_output_psd(
     model: Model,
-    gd0: float,
-    n0: float,
-    waviness: float,
-    band: tuple[float, float],
-    speed: float,
+    road: Road,
     f: _F64,
+    *,
     weighting: str | None = None,
     point: tuple[float, float] | None = None,
-    coherence: _Coherence = None,
 ) -> _F64: ...
 def ride_monte_carlo(
     model: Model,
-    gd0: float,
-    n0: float,
-    waviness: float,
-    band: tuple[float, float],
-    speed: float,
+    road: Road,
     seeds: list[int],
-    dt: float,
-    duration: float,
-    warmup: float,
+    options: MonteCarloOptions | None = None,
+    *,
     weighting: str | None = None,
     point: tuple[float, float] | None = None,
-    coherence: _Coherence = None,
-) -> Any: ...
+    threads: int | None = None,
+) -> _F64: ...
 def ride_slowest_decay_time(model: Model) -> float: ...
 
 # ---- time-domain simulation (rust/src/python/simulate.rs) -------------------------------------

@@ -24,7 +24,8 @@ Two methods, the same answer for the linear model:
     (2.83 cycles/m = 70 Hz at 90 km/h) 7 times a period; the linear interpolation then loses
     < 6 % of amplitude at 70 Hz, where the body acceleration is already small: halving dt to
     1 ms changes the Wk RMS of the VKDS at 90 km/h by +0.08 % (400 seeds), well inside the
-    Monte-Carlo uncertainty.
+    Monte-Carlo uncertainty. ``threads`` sizes the pool the seeds run in (None: the
+    ``RAYON_NUM_THREADS`` or all cores); the results do not depend on it.
 
 Weightings follow ISO 2631-1 in the ISO 8041 analog form (:func:`weighting`).
 
@@ -37,19 +38,30 @@ True
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
+from scipy.special import stdtrit  # type: ignore[import-untyped]  # scipy.stats: far more
 
-from kds import _core
-from kds.road import RoadSpectrum, _bad, _band, _coherence_table, _speed, spectrum
+from kds import _core, road
+from kds import _validation as check
+from kds._typing import VehicleLike
+from kds.errors import InvalidInputError
+from kds.road import Coherence, RoadSpectrum
+from kds.vehicle import Vehicle
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "COMFORT_BANDS",
     "DEFAULT_DT",
+    "DEFAULT_DURATION",
     "DEFAULT_WARMUP",
+    "WEIGHTINGS",
     "RideResult",
     "acceleration_psd",
     "comfort_level",
@@ -59,10 +71,19 @@ __all__ = [
     "weighting_sos",
 ]
 
-#: Default Monte-Carlo time step (s), see the module docstring.
-DEFAULT_DT = 0.002
+_F64 = npt.NDArray[np.float64]
+
+#: Default Monte-Carlo time step (s), see the module docstring (from the core).
+DEFAULT_DT: float = _core.RIDE_DEFAULT_DT
+#: Default recorded time per Monte-Carlo seed (s).
+DEFAULT_DURATION: float = _core.RIDE_DEFAULT_DURATION
 #: Default discarded warm-up (s).
-DEFAULT_WARMUP = 2.0
+DEFAULT_WARMUP: float = _core.RIDE_DEFAULT_WARMUP
+#: The ISO 2631-1 weightings the core implements.
+WEIGHTINGS: tuple[str, ...] = tuple(_core.RIDE_WEIGHTINGS)
+_BY_LOWER = {w.lower(): w for w in WEIGHTINGS}
+#: The two methods of :func:`rms_acceleration`.
+_METHODS = ("spectral", "time")
 
 #: ISO 2631-1 (Annex C) comfort reactions to the weighted RMS acceleration (m/s²): the bands
 #: overlap in the standard.
@@ -76,15 +97,24 @@ COMFORT_BANDS: tuple[tuple[float, float, str], ...] = (
 )
 
 
-def _weighting_name(w: Any) -> str | None:
+def _weighting_name(w: object) -> str | None:
     if w is None or (isinstance(w, str) and w.lower() == "none"):
         return None
-    if isinstance(w, str) and w.capitalize() in ("Wk", "Wd"):
-        return w.capitalize()
-    raise _bad("weighting", f"unknown weighting {w!r}; use None, 'Wk' or 'Wd'")
+    if isinstance(w, str) and w.lower() in _BY_LOWER:
+        return _BY_LOWER[w.lower()]
+    listed = ", ".join(repr(n) for n in WEIGHTINGS)
+    raise InvalidInputError.of("weighting", f"unknown weighting {w!r}; use None, {listed}")
 
 
-def weighting(name: str, f: Any) -> np.ndarray:
+def _named_weighting(name: object) -> str:
+    w = _weighting_name(name)
+    if w is None:
+        listed = " or ".join(repr(n) for n in WEIGHTINGS)
+        raise InvalidInputError.of("weighting", f"name must be {listed}")
+    return w
+
+
+def weighting(name: str, f: npt.ArrayLike) -> npt.NDArray[np.complex128]:
     """ISO 2631-1 frequency weighting W(j 2π f), complex, ISO 8041 analog form.
 
     Band limits: 2nd-order Butterworth high-pass at 0.4 Hz and low-pass at 100 Hz;
@@ -104,31 +134,25 @@ def weighting(name: str, f: Any) -> np.ndarray:
     ndarray of complex
         |Wk| at 10^0.8 = 6.3096 Hz is 1.05436 (ISO 2631-1 Table 3: 1.054).
     """
-    w = _weighting_name(name)
-    if w is None:
-        raise _bad("weighting", "name must be 'Wk' or 'Wd'")
-    f = np.asarray(f, dtype=float)
-    if not np.all(np.isfinite(f)):
-        raise _bad("f", "must be finite (Hz)")
-    return _core.weighting_response(w, np.ascontiguousarray(f.ravel())).reshape(f.shape)
+    w = _named_weighting(name)
+    fa = np.asarray(f, dtype=float)
+    if not np.all(np.isfinite(fa)):
+        raise InvalidInputError.of("f", "must be finite (Hz)")
+    return _core.weighting_response(w, np.ascontiguousarray(fa.ravel())).reshape(fa.shape)
 
 
-def weighting_sos(name: str, fs: float) -> np.ndarray:
+def weighting_sos(name: str, fs: float) -> _F64:
     """The weighting as a digital filter at sampling rate ``fs`` (Hz): second-order sections
     for ``scipy.signal.sosfilt``, by the plain bilinear transform (no pre-warping) of the same
     analog sections; accurate well below fs/2. The Monte-Carlo method does not use it: there
     the filter's states join the vehicle's and are discretized exactly."""
-    from scipy.signal import bilinear
+    from scipy.signal import bilinear  # type: ignore[import-untyped]
 
-    w = _weighting_name(name)
-    if w is None:
-        raise _bad("weighting", "name must be 'Wk' or 'Wd'")
-    fs = float(fs)
-    if not (math.isfinite(fs) and fs > 0):
-        raise _bad("fs", f"must be finite and > 0 Hz, got {fs}")
+    w = _named_weighting(name)
+    rate = check.positive("fs", fs, "Hz")
     rows = []
     for num, den in _core.weighting_sections(w):
-        b, a = bilinear(num, den, fs)
+        b, a = bilinear(num, den, rate)
         rows.append(np.concatenate([b / a[0], a / a[0]]))
     return np.array(rows)
 
@@ -163,7 +187,7 @@ class RideResult:
     value: float
     ci_low: float
     ci_high: float
-    per_seed: np.ndarray = field(repr=False)
+    per_seed: _F64 = field(repr=False)
     n_seeds: int
     method: str
     weighting: str | None
@@ -184,51 +208,57 @@ class RideResult:
         return comfort_level(self.value)
 
 
-def _point(point: Any) -> tuple[float, float] | None:
+def _point(point: object) -> tuple[float, float] | None:
     if point is None:
         return None
     try:
-        x, y = (float(v) for v in point)
+        x, y = (float(v) for v in point)  # type: ignore[attr-defined]
     except (TypeError, ValueError):
-        raise _bad("point", f"must be (x, y) in m from the CG, got {point!r}") from None
+        raise InvalidInputError.of(
+            "point", f"must be (x, y) in m from the CG, got {point!r}"
+        ) from None
     if not (math.isfinite(x) and math.isfinite(y)):
-        raise _bad("point", f"must be finite, got ({x}, {y})")
+        raise InvalidInputError.of("point", f"must be finite (m), got ({x}, {y})")
     return x, y
 
 
-def _seeds(seeds: Any) -> list[int]:
-    if isinstance(seeds, (int, np.integer)) and not isinstance(seeds, bool):
-        if seeds < 2:
-            raise _bad("seeds", f"need at least 2 seeds for a confidence interval, got {seeds}")
-        return list(range(int(seeds)))
-    try:
-        out = [int(s) for s in seeds]
-    except (TypeError, ValueError):
-        raise _bad("seeds", f"must be a count or a sequence of integers, got {seeds!r}") from None
-    if len(out) < 2 or any(s < 0 or s >= 2**64 for s in out):
-        raise _bad("seeds", "need at least 2 seeds, each in [0, 2**64)")
+def _seed_list(seeds: int | Iterable[int]) -> list[int]:
+    """A count (seeds 0..n−1) or the seeds themselves; at least 2, for a confidence interval."""
+    if isinstance(seeds, (int, np.integer)):
+        count = check.integer("seeds", seeds, 2)
+        return list(range(count))
+    out = check.seeds(seeds)
+    if len(out) < 2:
+        raise InvalidInputError.of(
+            "seeds", f"need at least 2 seeds for a confidence interval, got {len(out)}"
+        )
     return out
 
 
-def _road_args(road_class: Any, band: Any) -> tuple[RoadSpectrum, tuple[float, float]]:
-    return spectrum(road_class), _band(band)
+def _options(dt: float, duration: float, warmup: float) -> _core.MonteCarloOptions:
+    return _core.MonteCarloOptions(
+        check.positive("dt", dt, "s"),
+        check.positive("duration", duration, "s"),
+        check.nonnegative("warmup", warmup, "s"),
+    )
 
 
 def rms_acceleration(
-    vehicle: Any,
+    vehicle: VehicleLike,
     road_class: str | RoadSpectrum,
     speed_kmh: float,
     weighting: str | None = None,
     method: str = "spectral",
     seeds: int | Sequence[int] = 32,
-    duration: float = 10.0,
+    duration: float = DEFAULT_DURATION,
     point: tuple[float, float] | None = None,
     *,
     dt: float = DEFAULT_DT,
     warmup: float = DEFAULT_WARMUP,
     band: tuple[float, float] | None = None,
-    coherence: Callable[[np.ndarray], Any] | str | None = None,
+    coherence: Coherence = None,
     confidence: float = 0.95,
+    threads: int | None = None,
 ) -> RideResult:
     """RMS vertical acceleration (m/s²) of the body on an ISO 8608 road at constant speed.
 
@@ -245,7 +275,7 @@ def rms_acceleration(
     method : {"spectral", "time"}
         Exact frequency-domain integral, or Monte Carlo over ``seeds``.
     seeds : int or sequence of int
-        Monte Carlo: a count (seeds 0..n−1) or the seeds themselves.
+        Monte Carlo: a count (seeds 0..n−1) or the seeds themselves (distinct).
     duration : float
         Monte Carlo: recorded time per seed, s (after ``warmup``).
     point : (float, float), optional
@@ -261,6 +291,9 @@ def rms_acceleration(
         Left/right coherence γ(n) (see :func:`kds.road.wheel_inputs`).
     confidence : float
         Level of the Monte-Carlo interval.
+    threads : int, optional
+        Monte Carlo: threads of the pool the seeds run in (None: ``RAYON_NUM_THREADS`` or all
+        cores). The results do not depend on it.
 
     Returns
     -------
@@ -272,53 +305,29 @@ def rms_acceleration(
         Unknown class, method or weighting; a non-positive or non-finite speed, duration,
         dt; fewer than 2 seeds.
     """
-    spec, band = _road_args(road_class, band)
-    v = _speed(speed_kmh)
+    r = road.at_speed(road_class, speed_kmh, band=band, coherence=coherence)
     w = _weighting_name(weighting)
     p = _point(point)
-    coh = _coherence_table(coherence, band)
-    model = vehicle.core
-    if method == "spectral":
-        value = _core.ride_spectral_rms(model, spec.gd0, spec.n0, spec.waviness, band, v, w, p, coh)
-        return RideResult(
-            value, value, value, np.empty(0), 0, "spectral", w, float(speed_kmh), confidence
-        )
-    if method != "time":
-        raise _bad("method", f"unknown method {method!r}; use 'spectral' or 'time'")
-    seed_list = _seeds(seeds)
-    for name, val in (("duration", duration), ("dt", dt)):
-        if not (isinstance(val, (int, float)) and math.isfinite(val) and val > 0):
-            raise _bad(name, f"must be finite and > 0 s, got {val!r}")
-    if not (isinstance(warmup, (int, float)) and math.isfinite(warmup) and warmup >= 0):
-        raise _bad("warmup", f"must be finite and >= 0 s, got {warmup!r}")
-    if not 0 < confidence < 1:
-        raise _bad("confidence", f"must be in (0, 1), got {confidence}")
+    kind = check.choice("method", method, _METHODS)
+    speed = float(speed_kmh)
+    if kind == "spectral":
+        value = _core.ride_spectral_rms(vehicle.core, r, weighting=w, point=p)
+        return RideResult(value, value, value, np.empty(0), 0, "spectral", w, speed, confidence)
+    seed_list = _seed_list(seeds)
+    options = _options(dt, duration, warmup)
+    level = check.finite("confidence", confidence)
+    if not 0 < level < 1:
+        raise InvalidInputError.of("confidence", f"must be in (0, 1), got {level}")
     per_seed = _core.ride_monte_carlo(
-        model,
-        spec.gd0,
-        spec.n0,
-        spec.waviness,
-        band,
-        v,
-        seed_list,
-        float(dt),
-        float(duration),
-        float(warmup),
-        w,
-        p,
-        coh,
+        vehicle.core, r, seed_list, options, weighting=w, point=p, threads=check.threads(threads)
     )
-    from scipy.special import stdtrit  # Student t quantile; scipy.stats imports far more
-
     n = len(per_seed)
     value, se = _ensemble_rms(per_seed)
-    half = float(stdtrit(n - 1, 0.5 + confidence / 2) * se)
-    return RideResult(
-        value, value - half, value + half, per_seed, n, "time", w, float(speed_kmh), confidence
-    )
+    half = float(stdtrit(n - 1, 0.5 + level / 2) * se)
+    return RideResult(value, value - half, value + half, per_seed, n, "time", w, speed, level)
 
 
-def _ensemble_rms(per_seed: np.ndarray) -> tuple[float, float]:
+def _ensemble_rms(per_seed: _F64) -> tuple[float, float]:
     """sqrt(mean of the per-seed mean squares) and its standard error (delta method:
     se(ms) / (2 rms)). The mean of per-seed RMS values would be biased low by Jensen's
     inequality (about −0.15 % for 10 s records), visible at 1000 seeds."""
@@ -330,48 +339,39 @@ def _ensemble_rms(per_seed: np.ndarray) -> tuple[float, float]:
 
 
 def acceleration_psd(
-    vehicle: Any,
+    vehicle: VehicleLike,
     road_class: str | RoadSpectrum,
     speed_kmh: float,
-    f: Any,
+    f: npt.ArrayLike,
     weighting: str | None = None,
     point: tuple[float, float] | None = None,
     *,
     band: tuple[float, float] | None = None,
-    coherence: Callable[[np.ndarray], Any] | str | None = None,
-) -> np.ndarray:
+    coherence: Coherence = None,
+) -> _F64:
     """Exact one-sided PSD (m²/s⁴/Hz) of the (weighted) body acceleration at f (Hz), the
     integrand of the spectral method (zero outside the band is not applied: evaluate within)."""
-    spec, band = _road_args(road_class, band)
-    v = _speed(speed_kmh)
-    f = np.ascontiguousarray(np.asarray(f, dtype=float).ravel())
+    r = road.at_speed(road_class, speed_kmh, band=band, coherence=coherence)
+    freq = np.ascontiguousarray(np.asarray(f, dtype=float).ravel())
     return _core.ride_output_psd(
-        vehicle.core,
-        spec.gd0,
-        spec.n0,
-        spec.waviness,
-        band,
-        v,
-        f,
-        _weighting_name(weighting),
-        _point(point),
-        _coherence_table(coherence, band),
+        vehicle.core, r, freq, weighting=_weighting_name(weighting), point=_point(point)
     )
 
 
 def rms_vs_speed(
-    vehicles: Iterable[Any] | None = None,
+    vehicles: Iterable[VehicleLike] | None = None,
     road_classes: Iterable[str] = ("A", "B", "C", "D"),
     speeds_kmh: Iterable[float] = (50, 60, 70, 80, 90),
     weighting: str | None = None,
     *,
     monte_carlo: bool = True,
     seeds: int | Sequence[int] = 32,
-    duration: float = 10.0,
+    duration: float = DEFAULT_DURATION,
     point: tuple[float, float] | None = None,
     progress: bool = False,
+    threads: int | None = None,
     **options: Any,
-) -> Any:
+) -> pd.DataFrame:
     """RMS acceleration against speed for vehicles and road classes (the paper's Fig. 16).
 
     Parameters
@@ -387,6 +387,8 @@ def rms_vs_speed(
         As :func:`rms_acceleration`.
     progress : bool
         Show a tqdm bar.
+    threads : int, optional
+        Threads of each Monte-Carlo call (see :func:`rms_acceleration`).
 
     Returns
     -------
@@ -396,33 +398,26 @@ def rms_vs_speed(
     """
     import pandas as pd
 
-    from kds.vehicle import Vehicle
-
-    vehicles = (
+    fleet: list[VehicleLike] = (
         [Vehicle.paper("conventional"), Vehicle.paper("kds")]
         if vehicles is None
         else list(vehicles)
     )
     classes, speeds = list(road_classes), [float(s) for s in speeds_kmh]
     for c in classes:
-        spectrum(c)
-    jobs = [(veh, c, s) for veh in vehicles for c in classes for s in speeds]
+        road.spectrum(c)
+    jobs: Iterable[tuple[VehicleLike, str, float]] = [
+        (veh, c, s) for veh in fleet for c in classes for s in speeds
+    ]
     if progress:
         from tqdm import tqdm
 
         jobs = tqdm(jobs, desc="ride RMS")
+    spectral_options = {k: v for k, v in options.items() if k in ("band", "coherence")}
     rows = []
     for veh, c, s in jobs:
-        exact = rms_acceleration(
-            veh,
-            c,
-            s,
-            weighting,
-            "spectral",
-            point=point,
-            **{k: v for k, v in options.items() if k in ("band", "coherence")},
-        )
-        row = {
+        exact = rms_acceleration(veh, c, s, weighting, "spectral", point=point, **spectral_options)
+        row: dict[str, Any] = {
             "suspension": veh.suspension,
             "road_class": c,
             "speed_kmh": s,
@@ -433,7 +428,9 @@ def rms_vs_speed(
             "n_seeds": 0,
         }
         if monte_carlo:
-            mc = rms_acceleration(veh, c, s, weighting, "time", seeds, duration, point, **options)
+            mc = rms_acceleration(
+                veh, c, s, weighting, "time", seeds, duration, point, threads=threads, **options
+            )
             row.update(mc=mc.value, ci_low=mc.ci_low, ci_high=mc.ci_high, n_seeds=mc.n_seeds)
         row["comfort"] = comfort_level(exact.value)
         rows.append(row)

@@ -27,12 +27,18 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+import numpy.typing as npt
 
 from kds import _core
+from kds import _validation as check
+from kds._typing import VehicleLike
 from kds.errors import InvalidInputError
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "BAND",
@@ -42,17 +48,24 @@ __all__ = [
     "RoadSpectrum",
     "Tracks",
     "WheelInputs",
+    "at_speed",
+    "coherence_table",
     "default_coherence",
     "input_psd",
     "iso8608",
     "measured_profile",
     "spectrum",
+    "validate_band",
     "welch_psd",
     "wheel_inputs",
 ]
 
-#: ISO 8608 classes and their G_d(n_0) (m³).
-CLASSES: dict[str, float] = {c: 16e-6 * 4.0**k for k, c in enumerate("ABCDEFGH")}
+_F64 = npt.NDArray[np.float64]
+#: A left/right coherence: None (independent), "default" or a function γ(n), n in cycles/m.
+Coherence = Callable[[_F64], Any] | str | None
+
+#: ISO 8608 classes and their G_d(n_0) (m³), from the core.
+CLASSES: dict[str, float] = dict(_core.ROAD_CLASSES)
 #: The paper's road names (its Figs. 15–16) and the ISO classes taken for them (MODEL.md §6).
 PAPER_NAMES: dict[str, str] = {
     "smooth": "A",
@@ -61,12 +74,11 @@ PAPER_NAMES: dict[str, str] = {
     "rough": "D",
 }
 #: Reference spatial frequency (cycles/m).
-N0 = 0.1
+N0: float = _core.ROAD_N0
 #: Default spatial band (cycles/m), MODEL.md §6.
-BAND = (0.011, 2.83)
-
-#: Default number of cosines per track is one per 1/L of band, clamped to this range.
-_MIN_COMPONENTS, _MAX_COMPONENTS = 1024, 16384
+BAND: tuple[float, float] = _core.ROAD_BAND
+#: Points on which a coherence function is tabulated for the core (which interpolates).
+_COHERENCE_POINTS = 2049
 
 
 @dataclass(frozen=True)
@@ -87,17 +99,24 @@ class RoadSpectrum:
 
     gd0: float
     n0: float = N0
-    waviness: float = 2.0
+    waviness: float = _core.ROAD_WAVINESS
     name: str = "custom"
 
-    def __call__(self, n: Any) -> np.ndarray:
-        """G_d(n) (m³) at spatial frequencies n (cycles/m)."""
-        n = np.asarray(n, dtype=float)
-        return self.gd0 * (n / self.n0) ** (-self.waviness)
+    @property
+    def core(self) -> _core.RoadSpectrum:
+        """The spectrum as the core holds it (checks gd0, n0 > 0)."""
+        return _core.RoadSpectrum(self.gd0, self.n0, self.waviness)
 
-    def temporal(self, f: Any, speed_ms: float) -> np.ndarray:
+    def __call__(self, n: npt.ArrayLike) -> _F64:
+        """G_d(n) (m³) at spatial frequencies n (cycles/m)."""
+        a = np.asarray(n, dtype=float)
+        return self.core(np.ascontiguousarray(a.ravel())).reshape(a.shape)
+
+    def temporal(self, f: npt.ArrayLike, speed_ms: float) -> _F64:
         """One-sided temporal PSD at speed v: ``G_d(f / v) / v`` (m²/Hz), f in Hz."""
-        return self(np.asarray(f, dtype=float) / speed_ms) / speed_ms
+        a = np.asarray(f, dtype=float)
+        v = check.positive("speed_ms", speed_ms, "m/s")
+        return self.core.temporal(np.ascontiguousarray(a.ravel()), v).reshape(a.shape)
 
 
 def spectrum(road_class: str | RoadSpectrum) -> RoadSpectrum:
@@ -111,19 +130,19 @@ def spectrum(road_class: str | RoadSpectrum) -> RoadSpectrum:
     if isinstance(road_class, RoadSpectrum):
         return road_class
     if not isinstance(road_class, str):
-        raise _bad(
+        raise InvalidInputError.of(
             "road_class", f"must be an ISO 8608 class A..H or a paper name, got {road_class!r}"
         )
     key = PAPER_NAMES.get(road_class.lower(), road_class.upper())
     if key not in CLASSES:
-        raise _bad(
+        raise InvalidInputError.of(
             "road_class",
             f"unknown road class {road_class!r}; use A..H or {', '.join(PAPER_NAMES)}",
         )
-    return RoadSpectrum(CLASSES[key], N0, 2.0, name=road_class)
+    return RoadSpectrum(CLASSES[key], N0, _core.ROAD_WAVINESS, name=road_class)
 
 
-def default_coherence(n: Any) -> np.ndarray:
+def default_coherence(n: npt.ArrayLike) -> _F64:
     """A simple default left/right coherence ``γ(n) = exp(−n / 0.1)`` (n in cycles/m).
 
     Long waves (> 30 m, n < 0.033) are almost common to both tracks, waves shorter than about
@@ -133,55 +152,85 @@ def default_coherence(n: Any) -> np.ndarray:
     return np.exp(-np.asarray(n, dtype=float) / 0.1)
 
 
-def _bad(what: str, reason: str) -> InvalidInputError:
-    err = InvalidInputError(f"{what}: {reason}")
-    err.what, err.reason = what, reason
-    return err
+def validate_band(band: tuple[float, float] | None) -> tuple[float, float]:
+    """A spatial band (n_lo, n_hi) in cycles/m, ``0 < n_lo < n_hi``; None gives :data:`BAND`.
 
-
-def _positive(name: str, value: Any, unit: str) -> float:
+    Raises
+    ------
+    InvalidInputError
+        Not two positive finite numbers in increasing order.
+    """
     try:
-        v = float(value)
+        lo_in, hi_in = BAND if band is None else band
     except (TypeError, ValueError):
-        raise _bad(name, f"must be a number ({unit}), got {value!r}") from None
-    if not (math.isfinite(v) and v > 0):
-        raise _bad(name, f"must be finite and > 0 {unit}, got {v}")
-    return v
-
-
-def _band(band: tuple[float, float] | None) -> tuple[float, float]:
-    lo, hi = BAND if band is None else band
-    lo, hi = _positive("band[0]", lo, "cycles/m"), _positive("band[1]", hi, "cycles/m")
+        raise InvalidInputError.of(
+            "band", f"must be (n_lo, n_hi) in cycles/m, got {band!r}"
+        ) from None
+    lo = check.positive("band[0]", lo_in, "cycles/m")
+    hi = check.positive("band[1]", hi_in, "cycles/m")
     if hi <= lo:
-        raise _bad("band", f"needs n_lo < n_hi (cycles/m), got ({lo}, {hi})")
+        raise InvalidInputError.of("band", f"needs n_lo < n_hi (cycles/m), got ({lo}, {hi})")
     return lo, hi
 
 
-def _seed(seed: Any) -> int:
-    if (
-        isinstance(seed, bool)
-        or not isinstance(seed, (int, np.integer))
-        or not 0 <= int(seed) < 2**64
-    ):
-        raise _bad("seed", f"must be an integer in [0, 2**64), got {seed!r}")
-    return int(seed)
+def coherence_table(coherence: Coherence, band: tuple[float, float]) -> tuple[_F64, _F64] | None:
+    """γ(n) tabulated on 2049 points of the band (the core interpolates linearly), or None for
+    independent tracks. ``coherence`` is None, "default" (:func:`default_coherence`) or a
+    function of n (cycles/m) with values in [0, 1].
 
-
-def _coherence_table(
-    coherence: Callable[[np.ndarray], Any] | str | None, band: tuple[float, float]
-) -> tuple[np.ndarray, np.ndarray] | None:
-    """γ(n) tabulated on 2049 points of the band (the core interpolates linearly)."""
+    Raises
+    ------
+    InvalidInputError
+        Not one of those, or γ outside [0, 1] or not finite on the band.
+    """
     if coherence is None:
         return None
     if coherence == "default":
         coherence = default_coherence
     if not callable(coherence):
-        raise _bad("coherence", f"must be None, 'default' or a function γ(n), got {coherence!r}")
-    n = np.linspace(band[0], band[1], 2049)
+        raise InvalidInputError.of(
+            "coherence", f"must be None, 'default' or a function γ(n), got {coherence!r}"
+        )
+    n = np.linspace(band[0], band[1], _COHERENCE_POINTS)
     gamma = np.asarray(coherence(n), dtype=float) * np.ones_like(n)
     if not np.all(np.isfinite(gamma)) or np.any(gamma < 0) or np.any(gamma > 1):
-        raise _bad("coherence", "γ(n) must be finite and within [0, 1] on the band")
+        raise InvalidInputError.of("coherence", "γ(n) must be finite and within [0, 1] on the band")
     return n, np.ascontiguousarray(gamma)
+
+
+def _speed(speed_kmh: Any) -> float:
+    return check.positive("speed_kmh", speed_kmh, "km/h") / 3.6
+
+
+def at_speed(
+    road_class: str | RoadSpectrum,
+    speed_kmh: float,
+    *,
+    band: tuple[float, float] | None = None,
+    coherence: Coherence = None,
+) -> _core.Road:
+    """The road as the ride methods meet it: spectrum, speed, band and coherence, checked.
+
+    Parameters
+    ----------
+    road_class : str or RoadSpectrum
+        "A".."H", a paper name, or a spectrum.
+    speed_kmh : float
+        Speed, km/h (> 0).
+    band : (float, float), optional
+        Spatial band, cycles/m (default :data:`BAND`).
+    coherence : None, "default" or callable
+        Left/right coherence γ(n) (see :func:`wheel_inputs`).
+
+    Returns
+    -------
+    kds._core.Road
+        Picklable; its speed is in m/s.
+    """
+    spec = spectrum(road_class)
+    lohi = validate_band(band)
+    v = _speed(speed_kmh)
+    return _core.Road(spec.core, v, lohi, coherence_table(coherence, lohi))
 
 
 @dataclass(frozen=True)
@@ -190,21 +239,38 @@ class Tracks:
 
     Attributes
     ----------
-    freq_left, amp_left, freq_right, amp_right : ndarray
-        Spatial frequencies (cycles/m) and complex amplitudes (m).
+    core : kds._core.Tracks
+        The tracks as the core holds them (frequencies, cycles/m; complex amplitudes, m).
     spectrum : RoadSpectrum
     band : tuple of float
         Spatial band (cycles/m).
     seed : int
     """
 
-    freq_left: np.ndarray
-    amp_left: np.ndarray
-    freq_right: np.ndarray
-    amp_right: np.ndarray
+    core: _core.Tracks
     spectrum: RoadSpectrum
     band: tuple[float, float]
     seed: int
+
+    @property
+    def freq_left(self) -> _F64:
+        """Spatial frequencies of the left track, cycles/m."""
+        return self.core.freq_left
+
+    @property
+    def amp_left(self) -> npt.NDArray[np.complex128]:
+        """Complex amplitudes of the left track, m."""
+        return self.core.amp_left
+
+    @property
+    def freq_right(self) -> _F64:
+        """Spatial frequencies of the right track, cycles/m."""
+        return self.core.freq_right
+
+    @property
+    def amp_right(self) -> npt.NDArray[np.complex128]:
+        """Complex amplitudes of the right track, m."""
+        return self.core.amp_right
 
     @classmethod
     def synthesize(
@@ -213,8 +279,8 @@ class Tracks:
         seed: int,
         *,
         band: tuple[float, float] | None = None,
-        n_components: int = _MIN_COMPONENTS,
-        coherence: Callable[[np.ndarray], Any] | str | None = None,
+        n_components: int = _core.ROAD_COMPONENT_RANGE[0],
+        coherence: Coherence = None,
         period_m: float | None = None,
     ) -> Tracks:
         """Synthesize the two tracks of ``seed`` (see the module docstring).
@@ -225,54 +291,35 @@ class Tracks:
         method uses; ``n_components`` is then ignored.
         """
         spec = spectrum(road_class)
-        band = _band(band)
-        if (
-            isinstance(n_components, bool)
-            or not isinstance(n_components, (int, np.integer))
-            or n_components < 1
-        ):
-            raise _bad("n_components", f"must be a positive integer, got {n_components!r}")
-        fl, al, fr, ar = _core.road_tracks(
-            spec.gd0,
-            spec.n0,
-            spec.waviness,
-            band[0],
-            band[1],
-            int(n_components),
-            _seed(seed),
-            _coherence_table(coherence, band),
-            None if period_m is None else _positive("period_m", period_m, "m"),
+        lohi = validate_band(band)
+        comps = check.integer("n_components", n_components, 1, _core.ROAD_COMPONENT_LIMIT)
+        s = check.seed(seed)
+        core = _core.road_tracks(
+            spec.core,
+            lohi,
+            s,
+            components=comps,
+            coherence=coherence_table(coherence, lohi),
+            period=None if period_m is None else check.positive("period_m", period_m, "m"),
         )
-        return cls(fl, al, fr, ar, spec, band, int(seed))
+        return cls(core, spec, lohi, s)
 
     def evaluate(
         self, x0: float, dx: float, n_samples: int, offsets: list[float] | None = None
-    ) -> np.ndarray:
+    ) -> _F64:
         """Heights (m) at ``x_j = x0 + j dx``, shape (n_samples, len(offsets)).
 
         Output i is track ``[left, right][i % 2]`` at ``x_j − offsets[i]``; the default
         offsets ``[0, 0]`` give [left, right].
         """
-        offsets = [0.0, 0.0] if offsets is None else [float(o) for o in offsets]
-        return _core.sample_tracks(
-            [(self.freq_left, self.amp_left), (self.freq_right, self.amp_right)],
-            offsets,
-            float(x0),
-            float(dx),
-            int(n_samples),
-        )
+        offs = [0.0, 0.0] if offsets is None else [float(o) for o in offsets]
+        n = check.integer("n_samples", n_samples, 0)
+        return self.core.sample(offs, float(x0), float(dx), n)
 
-    def at(self, x: Any, side: str = "left") -> np.ndarray:
+    def at(self, x: npt.ArrayLike, side: str = "left") -> _F64:
         """Direct evaluation (no recurrence) at arbitrary positions x (m); slow, for checks."""
-        f, a = (
-            (self.freq_left, self.amp_left) if side == "left" else (self.freq_right, self.amp_right)
-        )
-        x = np.atleast_1d(np.asarray(x, dtype=float))
-        return np.real(np.exp(2j * np.pi * np.outer(x, f)) @ a)
-
-
-def _components_for(length: float, band: tuple[float, float]) -> int:
-    return int(np.clip(math.ceil((band[1] - band[0]) * length), _MIN_COMPONENTS, _MAX_COMPONENTS))
+        xs = np.ascontiguousarray(np.atleast_1d(np.asarray(x, dtype=float)).ravel())
+        return self.core.at(xs, check.choice("side", side, ("left", "right")))
 
 
 def iso8608(
@@ -283,7 +330,7 @@ def iso8608(
     *,
     band: tuple[float, float] | None = None,
     n_components: int | None = None,
-) -> np.ndarray:
+) -> _F64:
     """Heights (m) of one ISO 8608 track at x = 0, dx, ..., length (m).
 
     Parameters
@@ -312,20 +359,22 @@ def iso8608(
         Unknown class, non-positive or non-finite length/dx, too short a profile, a dx that
         aliases the band.
     """
-    length = _positive("length_m", length_m, "m")
-    dx = _positive("dx_m", dx_m, "m")
-    band = _band(band)
+    length = check.positive("length_m", length_m, "m")
+    dx = check.positive("dx_m", dx_m, "m")
+    lohi = validate_band(band)
     n = math.floor(length / dx + 1e-9) + 1
     if n < 2:
-        raise _bad("length_m", f"too short: {length} m gives fewer than 2 samples at dx = {dx} m")
-    if dx > 1.0 / (2.0 * band[1]):
-        raise _bad(
-            "dx_m",
-            f"{dx} m does not resolve the band's upper limit {band[1]} cycles/m "
-            f"(needs dx <= {1 / (2 * band[1]):.4g} m)",
+        raise InvalidInputError.of(
+            "length_m", f"too short: {length} m gives fewer than 2 samples at dx = {dx} m"
         )
-    comps = _components_for(length, band) if n_components is None else n_components
-    tracks = Tracks.synthesize(road_class, seed, band=band, n_components=comps)
+    if dx > 1.0 / (2.0 * lohi[1]):
+        raise InvalidInputError.of(
+            "dx_m",
+            f"{dx} m does not resolve the band's upper limit {lohi[1]} cycles/m "
+            f"(needs dx <= {1 / (2 * lohi[1]):.4g} m)",
+        )
+    comps = _core.road_default_components(lohi, length) if n_components is None else n_components
+    tracks = Tracks.synthesize(road_class, seed, band=lohi, n_components=comps)
     return tracks.evaluate(0.0, dx, n, [0.0])[:, 0]
 
 
@@ -346,26 +395,30 @@ class WheelInputs:
         Rear delay ``(a + b) / v`` (s).
     source : str
         "synthesized (class C, seed 3)" or the measured file.
+    spectrum : RoadSpectrum or None
+        The spectrum of a synthesized road (None for a measured profile).
+    tracks : Tracks or None
+        The synthesized tracks (None for a measured profile), to evaluate the road elsewhere.
     """
 
-    t: np.ndarray
-    z: np.ndarray
+    t: _F64
+    z: _F64
     speed_ms: float
     delay: float
     source: str = ""
     spectrum: RoadSpectrum | None = field(default=None, compare=False)
-    #: The synthesized tracks (None for a measured profile), to evaluate the road elsewhere.
     tracks: Tracks | None = field(default=None, compare=False, repr=False)
 
     @property
     def dt(self) -> float:
+        """The sample step, s."""
         return float(self.t[1] - self.t[0])
 
-    def as_inputs(self) -> np.ndarray:
+    def as_inputs(self) -> _F64:
         """The model input array (len(t), 5): the four heights and M_x = 0."""
         return np.column_stack([self.z, np.zeros(len(self.t))])
 
-    def to_frame(self) -> Any:
+    def to_frame(self) -> pd.DataFrame:
         """A pandas DataFrame indexed by t (s), columns z_gA..z_gD (m)."""
         import pandas as pd
 
@@ -374,19 +427,15 @@ class WheelInputs:
         )
 
 
-def _wheelbase(vehicle: Any) -> float:
-    try:
-        return float(vehicle.a) + float(vehicle.b)
-    except AttributeError:
-        return float(vehicle)
-
-
-def _speed(speed_kmh: Any) -> float:
-    return _positive("speed_kmh", speed_kmh, "km/h") / 3.6
+def _wheelbase(vehicle: VehicleLike | float) -> float:
+    """a + b (m) of a vehicle, or the number itself."""
+    if isinstance(vehicle, (int, float)):
+        return check.positive("vehicle", vehicle, "m")
+    return float(vehicle.params["a"]) + float(vehicle.params["b"])
 
 
 def wheel_inputs(
-    vehicle: Any,
+    vehicle: VehicleLike | float,
     road_class: str | RoadSpectrum,
     speed_kmh: float,
     duration_s: float,
@@ -395,7 +444,7 @@ def wheel_inputs(
     *,
     band: tuple[float, float] | None = None,
     n_components: int | None = None,
-    coherence: Callable[[np.ndarray], Any] | str | None = None,
+    coherence: Coherence = None,
 ) -> WheelInputs:
     """The four wheel inputs of a synthesized road at a constant speed.
 
@@ -423,27 +472,58 @@ def wheel_inputs(
         The rear wheels see the front tracks at ``x − (a + b)`` exactly (no sample shifting).
     """
     v = _speed(speed_kmh)
-    duration = _positive("duration_s", duration_s, "s")
-    dt = _positive("dt_s", dt_s, "s")
-    band = _band(band)
+    duration = check.positive("duration_s", duration_s, "s")
+    dt = check.positive("dt_s", dt_s, "s")
+    lohi = validate_band(band)
     n = math.floor(duration / dt + 1e-9) + 1
     if n < 2:
-        raise _bad(
+        raise InvalidInputError.of(
             "duration_s", f"too short: {duration} s gives fewer than 2 samples at dt = {dt} s"
         )
     wb = _wheelbase(vehicle)
-    comps = _components_for(v * duration, band) if n_components is None else n_components
-    tracks = Tracks.synthesize(road_class, seed, band=band, n_components=comps, coherence=coherence)
+    comps = (
+        _core.road_default_components(lohi, v * duration) if n_components is None else n_components
+    )
+    tracks = Tracks.synthesize(road_class, seed, band=lohi, n_components=comps, coherence=coherence)
     z = tracks.evaluate(0.0, v * dt, n, [0.0, 0.0, wb, wb])
     spec = tracks.spectrum
     return WheelInputs(
-        np.arange(n) * dt, z, v, wb / v, f"synthesized ({spec.name}, seed {seed})", spec, tracks
+        np.arange(n, dtype=np.float64) * dt,
+        z,
+        v,
+        wb / v,
+        f"synthesized ({spec.name}, seed {seed})",
+        spec,
+        tracks,
     )
+
+
+def _read_profile(path: str | os.PathLike[str]) -> _F64:
+    """The (distance, left, right) rows of a measured-profile CSV, checked."""
+    where = os.fspath(path)
+    try:
+        data = np.genfromtxt(where, delimiter=",", dtype=float)
+    except OSError as exc:
+        raise InvalidInputError.of(where, f"cannot read: {exc}") from None
+    data = np.atleast_2d(data)
+    if data.size and np.all(np.isnan(data[0])):
+        data = data[1:]  # a header line
+    if data.ndim != 2 or data.shape[1] != 3:
+        raise InvalidInputError.of(
+            where, f"needs 3 columns (distance, left, right), got shape {data.shape}"
+        )
+    if not np.all(np.isfinite(data)):
+        raise InvalidInputError.of(where, "contains NaN/Inf or non-numeric values")
+    if len(data) < 2 or np.any(np.diff(data[:, 0]) <= 0):
+        raise InvalidInputError.of(
+            where, "distance must be strictly increasing with at least 2 rows"
+        )
+    return data
 
 
 def measured_profile(
     path: str | os.PathLike[str],
-    vehicle: Any,
+    vehicle: VehicleLike | float,
     speed_kmh: float,
     dt_s: float,
     *,
@@ -462,32 +542,19 @@ def measured_profile(
         shorter than the wheelbase plus two samples.
     """
     v = _speed(speed_kmh)
-    dt = _positive("dt_s", dt_s, "s")
-    try:
-        data = np.genfromtxt(os.fspath(path), delimiter=",", dtype=float)
-    except OSError as exc:
-        raise _bad(str(path), f"cannot read: {exc}") from None
-    data = np.atleast_2d(data)
-    if data.size and np.all(np.isnan(data[0])):
-        data = data[1:]  # a header line
-    if data.ndim != 2 or data.shape[1] != 3:
-        raise _bad(str(path), f"needs 3 columns (distance, left, right), got shape {data.shape}")
-    if not np.all(np.isfinite(data)):
-        raise _bad(str(path), "contains NaN/Inf or non-numeric values")
-    x, left, right = data.T
-    if len(x) < 2 or np.any(np.diff(x) <= 0):
-        raise _bad(str(path), "distance must be strictly increasing with at least 2 rows")
+    dt = check.positive("dt_s", dt_s, "s")
+    x, left, right = _read_profile(path).T
     wb = _wheelbase(vehicle)
     available = (x[-1] - x[0] - wb) / v
-    duration = available if duration_s is None else _positive("duration_s", duration_s, "s")
+    duration = available if duration_s is None else check.positive("duration_s", duration_s, "s")
     if duration > available + 1e-12 or available < 2 * dt:
-        raise _bad(
-            str(path),
+        raise InvalidInputError.of(
+            os.fspath(path),
             f"profile of {x[-1] - x[0]:.3f} m is too short for {duration} s at {v:.3f} m/s "
             f"plus the wheelbase {wb:.3f} m",
         )
     n = math.floor(duration / dt + 1e-9) + 1
-    t = np.arange(n) * dt
+    t = np.arange(n, dtype=np.float64) * dt
     front = x[0] + wb + v * t
     rear = front - wb
     z = np.column_stack(
@@ -503,7 +570,7 @@ def measured_profile(
 
 def welch_psd(
     inputs: WheelInputs, *, nperseg: int | None = None, spatial: bool = False
-) -> tuple[np.ndarray, np.ndarray]:
+) -> tuple[_F64, _F64]:
     """Welch PSD (scipy.signal.welch, Hann, one-sided) of the four wheel inputs.
 
     Parameters
@@ -520,24 +587,20 @@ def welch_psd(
     freq, psd : ndarray
         Frequencies and PSD, shape (len(freq), 4).
     """
-    from scipy.signal import welch
+    from scipy.signal import welch  # type: ignore[import-untyped]
 
     n = len(inputs.t)
     seg = nperseg if nperseg is not None else max(256, n // 8)
     seg = min(seg, n)
     f, p = welch(inputs.z, fs=1.0 / inputs.dt, nperseg=seg, axis=0)
+    f, p = np.asarray(f, dtype=float), np.asarray(p, dtype=float)
     if spatial:
         return f / inputs.speed_ms, p * inputs.speed_ms
     return f, p
 
 
-def check_class(road_class: Any) -> None:
-    """Raise InvalidInputError if ``road_class`` is not a known class or name."""
-    spectrum(road_class)
-
-
 def input_psd(
-    vehicle: Any,
+    vehicle: VehicleLike | float,
     road_class: str | RoadSpectrum,
     speed_kmh: float,
     *,
@@ -546,8 +609,8 @@ def input_psd(
     seed: int = 0,
     nperseg: int | None = None,
     spatial: bool = True,
-    coherence: Callable[[np.ndarray], Any] | str | None = None,
-) -> Any:
+    coherence: Coherence = None,
+) -> pd.DataFrame:
     """Welch PSD of the four wheel inputs of a synthesized road (the paper's Fig. 15).
 
     Returns

@@ -3,12 +3,17 @@ RMS acceleration against speed with the ISO 2631-1 comfort bands (its Fig. 16)."
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from kds import road as _road
+from kds._typing import VehicleLike
 from kds.ride import COMFORT_BANDS
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
 
 __all__ = ["rms_vs_speed", "road_psd"]
 
@@ -17,7 +22,7 @@ _LABELS = {"conventional": "VCS", "kds": "VKDS"}
 
 
 def road_psd(
-    vehicle: Any,
+    vehicle: VehicleLike | float,
     road_class: str = "C",
     speed_kmh: float = 72.0,
     *,
@@ -26,7 +31,7 @@ def road_psd(
     seed: int = 0,
     classes: str = "ABCDEFGH",
     nperseg: int | None = None,
-) -> Any:
+) -> Figure:
     """Welch PSD of the four wheel inputs (spatial, m³) over the ISO 8608 class lines.
 
     Returns
@@ -53,7 +58,7 @@ def road_psd(
         ax.loglog(
             grid, _road.spectrum(c)(grid), "k--" if c == road_class.upper()[:1] else "k:", lw=0.8
         )
-        ax.text(grid[0], _road.spectrum(c)(grid[0]), f" {c}", fontsize=8, va="bottom")
+        ax.text(grid[0], float(_road.spectrum(c)(grid[0])), f" {c}", fontsize=8, va="bottom")
     ax.set_xlabel("spatial frequency n (cycles/m)")
     ax.set_ylabel("displacement PSD G_d (m³)")
     ax.set_title(
@@ -63,7 +68,9 @@ def road_psd(
     return fig
 
 
-def rms_vs_speed(df: Any, *, comfort_bands: bool | None = None, title: str | None = None) -> Any:
+def rms_vs_speed(
+    df: pd.DataFrame, *, comfort_bands: bool | None = None, title: str | None = None
+) -> Figure:
     """RMS acceleration against speed, one panel per road class: the spectral curve of each
     suspension, Monte-Carlo means with their confidence intervals as error bars, and (for a
     weighted table, or when asked) the ISO 2631-1 comfort bands.
