@@ -214,3 +214,77 @@ def test_figures_are_built_headless(tmp_path):
     ).stat().st_size > 0
     psd = road.input_psd(VKDS, "C", 72.0, duration_s=20.0, nperseg=1024)
     assert list(psd.columns) == ["z_gA", "z_gB", "z_gC", "z_gD", "iso"]
+
+
+def test_monte_carlo_gives_identical_results_for_one_and_two_threads():
+    args = (VKDS, "C", 80.0, "Wk", "time")
+    one = ride.rms_acceleration(*args, seeds=[7, 8, 9], duration=1.0, threads=1)
+    two = ride.rms_acceleration(*args, seeds=[7, 8, 9], duration=1.0, threads=2)
+    np.testing.assert_array_equal(one.per_seed, two.per_seed)
+    table = ride.rms_vs_speed([VCS], ["B"], [60], seeds=3, duration=1.0, threads=2)
+    assert table["mc"].iloc[0] == pytest.approx(
+        ride.rms_acceleration(VCS, "B", 60, None, "time", 3, 1.0, threads=1).value, rel=0
+    )
+
+
+@pytest.mark.parametrize("threads", [0, 1025, 1.5, True])
+def test_bad_thread_counts_are_refused(threads):
+    with pytest.raises(InvalidInputError) as info:
+        ride.rms_acceleration(VKDS, "C", 60.0, method="time", seeds=2, threads=threads)
+    assert info.value.what == "threads"
+
+
+def test_python_errors_fill_the_fields_of_the_core_errors():
+    with pytest.raises(InvalidInputError) as info:
+        ride.rms_acceleration(VKDS, "C", -1.0)
+    assert info.value.what == "speed_kmh"
+    assert "km/h" in info.value.reason
+    with pytest.raises(InvalidInputError) as info:
+        ride.rms_acceleration(VKDS, "C", 60.0, method="time", seeds=[1, 1])
+    assert info.value.what == "seeds"
+
+
+def test_defaults_and_names_come_from_the_core():
+    from kds import _core
+
+    assert ride.DEFAULT_DT == _core.RIDE_DEFAULT_DT == 0.002
+    assert ride.DEFAULT_WARMUP == _core.RIDE_DEFAULT_WARMUP == 2.0
+    assert ride.DEFAULT_DURATION == _core.RIDE_DEFAULT_DURATION == 10.0
+    assert ride.WEIGHTINGS == tuple(_core.RIDE_WEIGHTINGS) == ("Wk", "Wd")
+    assert _core.RIDE_SPECTRAL_PANELS == 256 and _core.RIDE_MAX_SAMPLES == 2**24
+    # Default options are the core's defaults, and give the same numbers as spelling them out.
+    r = road.at_speed("B", 50.0)
+    implicit = _core.ride_monte_carlo(VCS.core, r, [1, 2])
+    explicit = _core.ride_monte_carlo(
+        VCS.core, r, [1, 2], _core.MonteCarloOptions(0.002, 10.0, 2.0)
+    )
+    np.testing.assert_array_equal(implicit, explicit)
+
+
+def test_road_and_options_pickle_and_give_the_same_numbers():
+    import pickle
+
+    from kds import _core
+
+    r = road.at_speed("C", 72.0, coherence="default")
+    back = pickle.loads(pickle.dumps(r))
+    assert (back.speed, back.band, back.spectrum.gd0) == (r.speed, r.band, r.spectrum.gd0)
+    np.testing.assert_array_equal(back.coherence[1], r.coherence[1])
+    assert "Road(" in repr(back)
+    a = _core.ride_spectral_rms(VKDS.core, r, weighting="Wk", point=(0.0, 0.6))
+    b = _core.ride_spectral_rms(VKDS.core, back, weighting="Wk", point=(0.0, 0.6))
+    assert a == b
+    opts = _core.MonteCarloOptions(0.001, 3.0, 1.0)
+    again = pickle.loads(pickle.dumps(opts))
+    assert (again.dt, again.duration, again.warmup) == (0.001, 3.0, 1.0)
+    spec = pickle.loads(pickle.dumps(_core.RoadSpectrum.iso("D")))
+    assert spec.gd0 == road.CLASSES["D"] and spec.n0 == road.N0
+
+
+def test_bad_monte_carlo_options_are_refused_by_the_core():
+    from kds import _core
+
+    with pytest.raises(InvalidInputError, match="duration"):
+        _core.MonteCarloOptions(0.002, 0.01, 1.0)
+    with pytest.raises(InvalidInputError, match="warmup"):
+        _core.MonteCarloOptions(0.002, 1.0, -1.0)

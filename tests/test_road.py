@@ -240,3 +240,53 @@ def test_recurrence_equals_direct_evaluation_for_any_seed_and_grid(seed, x0, dx)
     assert np.max(np.abs(z[:, 2] - tr.at(x - WHEELBASE, "left"))) < 1e-9 * scale
     assert np.max(np.abs(z[:, 1] - tr.at(x, "right"))) < 1e-9 * scale
     assert math.isfinite(z.sum())
+
+
+def test_constants_come_from_the_core():
+    from kds import _core
+
+    assert road.CLASSES == _core.ROAD_CLASSES
+    assert list(road.CLASSES) == list("ABCDEFGH")
+    assert road.BAND == _core.ROAD_BAND == (0.011, 2.83)
+    assert road.N0 == _core.ROAD_N0 == 0.1
+    lo, hi = _core.ROAD_COMPONENT_RANGE
+    assert (lo, hi) == (1024, 16384)
+    # One cosine per 1/L of band, clamped.
+    assert _core.road_default_components(road.BAND, 10.0) == lo
+    assert _core.road_default_components(road.BAND, 1e7) == hi
+    assert _core.road_default_components((0.5, 1.5), 3000.0) == 3000
+
+
+def test_tracks_pickle_and_evaluate_the_same():
+    import pickle
+
+    tr = road.Tracks.synthesize("C", 5, n_components=128, coherence="default")
+    back = pickle.loads(pickle.dumps(tr))
+    np.testing.assert_array_equal(back.amp_right, tr.amp_right)
+    np.testing.assert_array_equal(back.evaluate(0.0, 0.1, 50), tr.evaluate(0.0, 0.1, 50))
+    assert "128 left" in repr(tr.core)
+
+
+def test_at_speed_builds_the_core_road():
+    r = road.at_speed("rough", 36.0, band=(0.05, 2.0), coherence="default")
+    assert r.speed == pytest.approx(10.0)
+    assert r.band == (0.05, 2.0)
+    assert r.spectrum.gd0 == road.CLASSES["D"]
+    n, gamma = r.coherence
+    np.testing.assert_allclose(gamma, road.default_coherence(n))
+    assert road.at_speed("A", 50.0).coherence is None
+    with pytest.raises(InvalidInputError) as info:
+        road.at_speed("A", 50.0, band=(0.1,))
+    assert info.value.what == "band"
+    with pytest.raises(InvalidInputError) as info:
+        road.Tracks.synthesize("A", 1).at([0.0], side="middle")
+    assert info.value.what == "side"
+
+
+def test_spectrum_is_evaluated_by_the_core():
+    spec = road.spectrum("B")
+    n = np.array([[0.05, 0.1], [0.2, 0.4]])
+    np.testing.assert_allclose(spec(n), road.CLASSES["B"] * (n / 0.1) ** -2, rtol=1e-14)
+    np.testing.assert_allclose(spec.temporal(2.0, 20.0), spec(0.1) / 20.0, rtol=1e-15)
+    with pytest.raises(InvalidInputError, match="G_d"):
+        road.RoadSpectrum(-1.0)(0.1)

@@ -61,7 +61,6 @@ fn owned_f64(a: &PyReadonlyArray1<'_, f64>) -> Vec<f64> {
 
 /// A one-sided spatial displacement PSD G_d(n) = gd0 (n / n0)^(−waviness) (m³), n in cycles/m.
 #[pyclass(frozen, module = "kds._core", name = "RoadSpectrum")]
-#[derive(Clone)]
 pub struct PyRoadSpectrum {
     inner: SpatialPsd,
 }
@@ -128,9 +127,7 @@ impl PyRoadSpectrum {
         self.inner.integral(a, b)
     }
 
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, (f64, f64, f64))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, (f64, f64, f64))> {
         let s = slf.get().inner;
         Ok((slf.get_type(), (s.gd0, s.n0, s.waviness)))
     }
@@ -258,9 +255,7 @@ impl PyMonteCarloOptions {
     fn warmup(&self) -> f64 {
         self.inner.warmup
     }
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, (f64, f64, f64))> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, (f64, f64, f64))> {
         let o = slf.get().inner;
         Ok((slf.get_type(), (o.dt, o.duration, o.warmup)))
     }

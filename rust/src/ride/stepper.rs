@@ -83,7 +83,6 @@ impl Stepper {
         Ok(Stepper { n, phi, g, c, d })
     }
 
-
     /// Number of states (vehicle + filter).
     pub fn n_states(&self) -> usize {
         self.n
@@ -135,7 +134,6 @@ impl Propagator for Stepper {
         std::mem::swap(x, next);
     }
 }
-
 
 /// The same step in modal coordinates: Φ = (D V) Λ (D V)⁻¹ (D the balancing of Φ), so a step
 /// costs O(n) complex operations instead of an n × n matvec (≈ 4× fewer flops at n = 40).

@@ -32,8 +32,8 @@ mod synthesis;
 pub use rng::Rng;
 pub use sampling::{inverse_fft, sample_fft_pair, Sampler};
 pub use spectrum::{
-    class_gd0, CoherenceTable, SpatialPsd, BAND, CLASSES, CLASS_A_GD0, CLASS_RATIO,
-    ISO_WAVINESS, N0,
+    class_gd0, CoherenceTable, SpatialPsd, BAND, CLASSES, CLASS_A_GD0, CLASS_RATIO, ISO_WAVINESS,
+    N0,
 };
 pub use synthesis::{
     check_band, grid_tracks, tracks, Synthesis, Track, COMPONENT_LIMIT, MAX_COMPONENTS,

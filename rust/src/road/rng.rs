@@ -80,6 +80,7 @@ impl Rng {
 mod tests {
     use super::*;
 
+    #[test]
     fn xoshiro_matches_reference_output() {
         // Reference: xoshiro256++ with state [1, 2, 3, 4] (from the authors' C code).
         let mut r = Rng { s: [1, 2, 3, 4] };
@@ -96,5 +97,4 @@ mod tests {
         assert_ne!(Rng::stream(7, 0).next_u64(), Rng::stream(7, 1).next_u64());
         assert_ne!(Rng::stream(7, 0).next_u64(), Rng::stream(8, 0).next_u64());
     }
-
 }

@@ -61,8 +61,7 @@ pub fn sample_fft_pair(
     buf.fill(Complex64::new(0.0, 0.0));
     // z = Re Σ c e^{2πi k j/M}: put c/2 at k and conj(c)/2 at M − k (Hermitian, real result);
     // the second signal rides on the imaginary part: buffer = U + iV.
-    for ((track, offset), unit) in [(a, Complex64::new(1.0, 0.0)), (b, Complex64::new(0.0, 1.0))]
-    {
+    for ((track, offset), unit) in [(a, Complex64::new(1.0, 0.0)), (b, Complex64::new(0.0, 1.0))] {
         for (n, c) in track.freq.iter().zip(&track.amp) {
             let k = (n * period).round() as usize;
             if k == 0 || 2 * k >= m || ((k as f64) - n * period).abs() > 1e-6 {

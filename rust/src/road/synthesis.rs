@@ -113,7 +113,6 @@ impl Track {
             .map(|(n, c)| (c * Complex64::from_polar(1.0, 2.0 * PI * n * x)).re)
             .sum()
     }
-
 }
 
 impl Track {
@@ -200,6 +199,7 @@ mod tests {
     use super::super::spectrum::{BAND, N0};
     use super::*;
 
+    #[test]
     fn variance_equals_the_band_integral_of_the_psd() {
         // Σ|c|²/2 over the band vs ∫ G_d dn = G0 n0² (1/lo − 1/hi) for w = 2.
         let psd = SpatialPsd::iso('C').unwrap();
