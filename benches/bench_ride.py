@@ -1,12 +1,13 @@
 """Ride-comfort benchmark: kds against the baselines a user would otherwise write.
 
-    python benches/bench_ride.py [--seeds 1000] [--duration 10] [--baseline-seeds 3]
+    python benches/bench_ride.py [--seeds 1000] [--duration 10] [--baseline-seeds 3] [--threads N]
 
 Case: linear VKDS (32 states), ISO 8608 class C, 90 km/h, Wk-weighted RMS vertical
 acceleration at the CG.
 
 - kds time method: ``seeds`` × ``duration`` s (+ 2 s warm-up) Monte Carlo, dt = 2 ms, exact FOH
-  discretization with the Wk filter appended, rayon over seeds (RAYON_NUM_THREADS respected).
+  discretization with the Wk filter appended, seeds in a rayon pool of ``--threads`` threads
+  (default: RAYON_NUM_THREADS or all cores).
 - baseline: ``scipy.signal.lsim`` (FOH) of the same 32-state model on the same wheel inputs
   plus ``scipy.signal.sosfilt`` of the bilinear Wk, for a few seeds, extrapolated.
 - kds spectral method vs a NumPy loop of dense complex solves on 2000 log-spaced frequencies.
@@ -41,21 +42,31 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=1000)
     ap.add_argument("--duration", type=float, default=10.0)
     ap.add_argument("--baseline-seeds", type=int, default=3)
+    ap.add_argument("--threads", type=int, default=None, help="threads of the Monte Carlo")
     args = ap.parse_args()
 
     veh = kds.Vehicle.paper("kds")
     speed, cls, dt, warm = 90.0, "C", ride.DEFAULT_DT, ride.DEFAULT_WARMUP
-    threads = os.environ.get("RAYON_NUM_THREADS", f"all ({os.cpu_count()})")
+    threads = args.threads or os.environ.get("RAYON_NUM_THREADS", f"all ({os.cpu_count()})")
     print(
         f"VKDS ({veh.n_states} states), class {cls}, {speed} km/h, Wk, dt = {dt} s, "
         f"threads: {threads}"
     )
 
     # --- time domain -------------------------------------------------------------------
-    ride.rms_acceleration(veh, cls, speed, "Wk", "time", seeds=2, duration=1.0)  # warm caches
+    ride.rms_acceleration(
+        veh, cls, speed, "Wk", "time", seeds=2, duration=1.0, threads=args.threads
+    )  # warm caches
     t0, c0 = time.perf_counter(), time.process_time()
     mc = ride.rms_acceleration(
-        veh, cls, speed, "Wk", "time", seeds=args.seeds, duration=args.duration
+        veh,
+        cls,
+        speed,
+        "Wk",
+        "time",
+        seeds=args.seeds,
+        duration=args.duration,
+        threads=args.threads,
     )
     t_kds, cpu_kds = time.perf_counter() - t0, time.process_time() - c0
     exact = ride.rms_acceleration(veh, cls, speed, "Wk").value

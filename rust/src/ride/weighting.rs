@@ -29,7 +29,7 @@ impl Weighting {
             "Wd" | "wd" => Ok(Weighting::Wd),
             _ => Err(KdsError::invalid_input(
                 "weighting",
-                format!("unknown weighting {name:?}; use None, \"Wk\" or \"Wd\""),
+                format!("unknown weighting {name:?}; use \"Wk\", \"Wd\" or \"none\""),
             )),
         }
     }
