@@ -27,7 +27,7 @@ import math
 import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -62,7 +62,7 @@ __all__ = [
 
 _F64 = npt.NDArray[np.float64]
 #: A left/right coherence: None (independent), "default" or a function γ(n), n in cycles/m.
-Coherence = Callable[[_F64], Any] | str | None
+Coherence = Callable[[_F64], npt.ArrayLike] | str | None
 
 #: ISO 8608 classes and their G_d(n_0) (m³), from the core.
 CLASSES: dict[str, float] = dict(_core.ROAD_CLASSES)
@@ -198,7 +198,7 @@ def coherence_table(coherence: Coherence, band: tuple[float, float]) -> tuple[_F
     return n, np.ascontiguousarray(gamma)
 
 
-def _speed(speed_kmh: Any) -> float:
+def _speed(speed_kmh: float) -> float:
     return check.positive("speed_kmh", speed_kmh, "km/h") / 3.6
 
 
