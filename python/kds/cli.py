@@ -16,9 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from kds import __version__
+from kds import __version__, ride, scenarios
 from kds.errors import InvalidInputError, KdsError
-from kds.simulation import DYNAMICS
+from kds.modal import modes
+from kds.ride import WEIGHTINGS
+from kds.simulation import DYNAMICS, simulate_batch
 from kds.simulation import METHODS as SIM_METHODS
 from kds.vehicle import SUSPENSIONS, Vehicle
 
@@ -49,6 +51,7 @@ def _spectrum(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
+    # Imported here: the report pulls in matplotlib, which the other commands do not need.
     from kds.reproduce import Options, reproduce
 
     suspensions = SUSPENSIONS[::-1] if args.suspension == "both" else (args.suspension,)
@@ -68,8 +71,6 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _modes(args: argparse.Namespace) -> int:
-    from kds.modal import modes
-
     (vehicle,) = _vehicles(args)
     band = (
         None
@@ -104,8 +105,6 @@ def _modes(args: argparse.Namespace) -> int:
 
 
 def _ride(args: argparse.Namespace) -> int:
-    from kds import ride
-
     if args.plot:
         _check_writable("--plot", Path(args.plot))
     weighting = None if args.weighting == "none" else args.weighting
@@ -121,7 +120,7 @@ def _ride(args: argparse.Namespace) -> int:
     )
     print(df.to_string(index=False, float_format=lambda v: f"{v:.4f}"))
     if args.plot:
-        from kds.plots.ride import rms_vs_speed
+        from kds.plots.ride import rms_vs_speed  # matplotlib only when a figure is asked for
 
         rms_vs_speed(df, title=f"RMS acceleration ({weighting or 'unweighted'})").savefig(args.plot)
         print(f"figure written to {args.plot}")
@@ -129,9 +128,6 @@ def _ride(args: argparse.Namespace) -> int:
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from kds import scenarios
-    from kds.simulation import simulate_batch
-
     scenario = getattr(scenarios, args.scenario)()
     vehicles = _vehicles(args)
     csv_paths = _csv_paths(args.csv, [v.suspension for v in vehicles]) if args.csv else {}
@@ -266,7 +262,7 @@ def build_parser() -> argparse.ArgumentParser:
     ride.add_argument(
         "--speed", nargs="+", type=_positive, default=[50, 60, 70, 80, 90], help="km/h"
     )
-    ride.add_argument("--weighting", choices=("none", "Wk", "Wd"), default="Wk")
+    ride.add_argument("--weighting", choices=("none", *WEIGHTINGS), default="Wk")
     ride.add_argument(
         "--seeds",
         type=_count(0, exclude=(1,)),
@@ -279,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     ride.add_argument("--plot", help="write the figure to this file")
     ride.set_defaults(run=_ride)
     sim = sub.add_parser("simulate", help="time-domain run of a MODEL.md scenario (peak roll; CSV)")
-    sim.add_argument("scenario", choices=("fishhook", "slalom", "warp", "bump"))
+    sim.add_argument("scenario", choices=scenarios.MANOEUVRES)
     sim.add_argument("--suspension", choices=("both", *SUSPENSIONS), default="both")
     sim.add_argument("--toml", help="vehicle file (default: the paper preset)")
     sim.add_argument("--method", choices=SIM_METHODS, default="rk4")

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import html
 import math
-import os
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -58,6 +57,7 @@ class Options:
     suspensions: tuple[str, ...] = ("conventional", "kds")
     toml: str | None = None
     quick: bool = False
+    #: Threads of every parallel computation (None: all cores, or RAYON_NUM_THREADS).
     jobs: int | None = None
     progress: bool = True
 
@@ -248,7 +248,7 @@ def _manoeuvre_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
         )
     )
     pairs = [(v, sc) for sc in manoeuvres.values() for v in vehicles.values()]
-    results = simulate_batch(pairs)
+    results = simulate_batch(pairs, threads=options.jobs)
     k = 0
     for name in manoeuvres:
         runs = results[k : k + len(vehicles)]
@@ -278,7 +278,7 @@ def _pressure_section(vehicles: dict[str, Vehicle], options: Options) -> Section
     )
     vkds = vehicles["kds"]
     for name, scenario in (("fishhook", scenarios.fishhook()), ("slalom", scenarios.slalom())):
-        sweep = pressure_sweep(vkds, scenario)
+        sweep = pressure_sweep(vkds, scenario, threads=options.jobs)
         peaks = {f"{p / 1e5:g} bar": math.degrees(_peak(r["roll"])) for p, r in sweep.items()}
         for label, value in peaks.items():
             section.numbers[f"{name}_peak_roll_deg_{label.replace(' ', '')}"] = value
@@ -309,7 +309,7 @@ def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
     warp, bump = scenarios.warp(), scenarios.bump(side="left")
     vs = list(vehicles.values())
     tags = [NAMES[v.suspension] for v in vs]
-    results = simulate_batch([(v, sc) for sc in (warp, bump) for v in vs])
+    results = simulate_batch([(v, sc) for sc in (warp, bump) for v in vs], threads=options.jobs)
     warp_runs, bump_runs = results[: len(vs)], results[len(vs) :]
     defl_a = {t: 1e3 * _peak(r["deflection_A"]) for t, r in zip(tags, warp_runs, strict=True)}
     defl_d = {t: 1e3 * _peak(r["deflection_D"]) for t, r in zip(tags, warp_runs, strict=True)}
@@ -406,7 +406,13 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     for weighting in (None, "Wk"):
         tag = weighting or "unweighted"
         df = ride.rms_vs_speed(
-            vs, ("A", "B", "C", "D"), (50, 60, 70, 80, 90), weighting, seeds=seeds, duration=10.0
+            vs,
+            ("A", "B", "C", "D"),
+            (50, 60, 70, 80, 90),
+            weighting,
+            seeds=seeds,
+            duration=10.0,
+            threads=options.jobs,
         )
         deviation = float(np.max(np.abs(df["mc"] / df["spectral"] - 1.0)))
         half_width = float(np.median((df["ci_high"] - df["ci_low"]) / (2.0 * df["spectral"])))
@@ -454,10 +460,6 @@ def _named(name: str, build: _Build) -> _Build:
 
 def reproduce(options: Options) -> Report:
     """Run the whole analysis and write the report; see :func:`kds.report.run_report`."""
-    if options.jobs is not None:
-        # Read by the Rust thread pool when it first starts: effective from the CLI, where
-        # nothing parallel has run yet in the process.
-        os.environ["RAYON_NUM_THREADS"] = str(options.jobs)
     vehicles = options.vehicles()
     builders = [
         _named("parameters", lambda: _parameters_section(vehicles)),

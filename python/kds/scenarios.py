@@ -30,7 +30,10 @@ from kds._typing import VehicleLike
 from kds._validation import choice, positive
 from kds.errors import InvalidInputError
 
-__all__ = ["G", "Scenario", "bump", "fishhook", "from_series", "slalom", "warp"]
+__all__ = ["G", "MANOEUVRES", "Scenario", "bump", "fishhook", "from_series", "slalom", "warp"]
+
+#: The built-in scenarios of MODEL.md §6, each made by the function of that name.
+MANOEUVRES: tuple[str, ...] = ("fishhook", "slalom", "warp", "bump")
 
 #: Standard gravity (m/s²), the core's.
 G: float = _core.GRAVITY
@@ -468,3 +471,4 @@ _LATERAL: dict[str, Callable[[Scenario, _Array], _Array]] = {
     "slalom": _slalom_lateral,
     "series": _series_lateral,
 }
+assert set(MANOEUVRES) <= set(_BUILDERS), "every built-in scenario has an input builder"
