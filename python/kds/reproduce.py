@@ -425,9 +425,10 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
         )
         if len(vehicles) == 2:
             pick = df[(df.road_class == "C") & (df.speed_kmh == 90)].set_index("suspension")
-            a, b = pick.loc["conventional", "spectral"], pick.loc["kds", "spectral"]
-            section.numbers[f"{tag}_C90_VCS"] = float(a)
-            section.numbers[f"{tag}_C90_VKDS"] = float(b)
+            spectral = pick["spectral"].astype(float).to_dict()
+            a, b = float(spectral["conventional"]), float(spectral["kds"])
+            section.numbers[f"{tag}_C90_VCS"] = a
+            section.numbers[f"{tag}_C90_VKDS"] = b
             caption += (
                 f" Class C at 90 km/h: VCS {a:.3f}, VKDS {b:.3f} m/s² ({_pct(b, a)}); at the CG "
                 "the two differ little: the interconnection acts in roll and warp, not bounce."

@@ -44,7 +44,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import numpy.typing as npt
-from scipy.special import stdtrit  # type: ignore[import-untyped]  # scipy.stats: far more
+from scipy.special import stdtrit  # scipy.stats: far more
 
 from kds import _core, road
 from kds import _validation as check
@@ -146,7 +146,7 @@ def weighting_sos(name: str, fs: float) -> _F64:
     for ``scipy.signal.sosfilt``, by the plain bilinear transform (no pre-warping) of the same
     analog sections; accurate well below fs/2. The Monte-Carlo method does not use it: there
     the filter's states join the vehicle's and are discretized exactly."""
-    from scipy.signal import bilinear  # type: ignore[import-untyped]
+    from scipy.signal import bilinear
 
     w = _named_weighting(name)
     rate = check.positive("fs", fs, "Hz")

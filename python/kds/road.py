@@ -587,7 +587,7 @@ def welch_psd(
     freq, psd : ndarray
         Frequencies and PSD, shape (len(freq), 4).
     """
-    from scipy.signal import welch  # type: ignore[import-untyped]
+    from scipy.signal import welch
 
     n = len(inputs.t)
     seg = nperseg if nperseg is not None else max(256, n // 8)
