@@ -12,7 +12,6 @@ Not a test: prints the timings and ratios. Targets: ≥ 20× for (1), < 20 ms fo
 
 from __future__ import annotations
 
-import math
 import os
 import statistics
 import time
@@ -34,7 +33,7 @@ def best_of(fn, repeat: int) -> float:
 
 def numpy_loop(vehicle: kds.Vehicle, points: np.ndarray) -> np.ndarray:
     """The baseline: Â(s) in NumPy (MODEL.md §4), slogdet per point."""
-    base = modal.a_hat(vehicle, 1.0 + 0.0j)  # constant blocks; the Y(s) block is refilled
+    base = modal.a_hat(vehicle, 1.0 + 0.0j)  # the core's Â; only its Y(s) block is refilled
     n = base.shape[0]
     nq = (n - 4) // 2
     h = vehicle.hydraulic_constants()
@@ -58,8 +57,9 @@ def numpy_loop(vehicle: kds.Vehicle, points: np.ndarray) -> np.ndarray:
 
 def main() -> None:
     vkds = kds.Vehicle.paper("kds")
-    r = 2 * math.pi * 30.0
-    re = np.linspace(-r, 0.05 * r, 200)
+    axes = modal.landscape(vkds, 30.0, n=8)  # the core's grid geometry, at 200 x 200 below
+    r = axes.radius
+    re = np.linspace(axes.re[0], axes.re[-1], 200)
     im = np.linspace(0.0, r, 200)
     grid = re[:, None] + 1j * im[None, :]
     threads = os.environ.get("RAYON_NUM_THREADS", f"default ({os.cpu_count()} cpus)")
@@ -77,15 +77,18 @@ def main() -> None:
         f"   ratio {t_np / t_kds:6.1f}x   (max |difference| {err:.1e})"
     )
 
-    _core.modal_search(vkds.core, 0.0, 30.0, "lumped", 48)
+    t_land = best_of(lambda: modal.landscape(vkds, 30.0, n=200), 5)
+    print(f"  the same grid through kds.modal.landscape: {t_land * 1e3:8.2f} ms")
+
+    _core.modal_search(vkds.core, 0.0, 30.0, "lumped", modal.GRID)
     runs = []
     for _ in range(30):
         t0 = time.perf_counter()
-        res = _core.modal_search(vkds.core, 0.0, 30.0, "lumped", 48)
+        res = _core.modal_search(vkds.core, 0.0, 30.0, "lumped", modal.GRID)
         runs.append(time.perf_counter() - t0)
     print(
-        f"certified det search, VKDS 0-30 Hz ({len(res['roots'])} roots, winding {res['winding']} "
-        f"+ {res['poles']} poles): median {statistics.median(runs) * 1e3:.2f} ms, "
+        f"certified det search, VKDS 0-30 Hz ({len(res.roots)} roots, winding {res.winding} "
+        f"+ {res.poles} poles): median {statistics.median(runs) * 1e3:.2f} ms, "
         f"best {min(runs) * 1e3:.2f} ms"
     )
     full = []

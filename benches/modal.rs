@@ -1,8 +1,9 @@
 //! Criterion benches of the modal kernels: one log|det(sI − Â(s))| (reduced 15×15 stack LU),
-//! the same with Jacobi's derivative, the dense alternatives it replaces (faer and nalgebra LU of
-//! the 32×32 sI − A), and the complete certified root search of the VKDS.
+//! the same with Jacobi's derivative, the search's 48 × 48 landscape, the dense alternatives it
+//! replaces (faer and nalgebra LU of the 32×32 sI − A), and the complete certified root search
+//! of the VKDS.
 use criterion::{criterion_group, criterion_main, Criterion};
-use kds::modal::{det_search, eig_modes, Lines, ModalSystem, SearchOptions};
+use kds::modal::{det_search, eig_modes, landscape, Landscape, Lines, ModalSystem, SearchOptions};
 use kds::{Model, Params, Suspension};
 use num_complex::Complex64;
 use std::hint::black_box;
@@ -51,6 +52,10 @@ fn modal_kernels(c: &mut Criterion) {
     });
     c.bench_function("eig_modes_vkds", |b| {
         b.iter(|| eig_modes(black_box(&model)))
+    });
+    let r = landscape::radius(30.0);
+    c.bench_function("landscape_vkds_48x48", |b| {
+        b.iter(|| Landscape::of(|z| lumped.log_abs_det(z), black_box(r), 48))
     });
     let opts = SearchOptions::default();
     c.bench_function("certified_search_vkds_0_30hz", |b| {

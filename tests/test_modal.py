@@ -3,17 +3,20 @@ distributed → lumped lines, plots, CLI and bad input."""
 
 from __future__ import annotations
 
+import inspect
 import json
 import math
+import pickle
 
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from modal_reference import a_hat_reference
 
 import kds
 import kds.cli
-from kds import modal
+from kds import _core, modal
 from kds.errors import InvalidInputError, KdsError
 
 BAND = 30.0
@@ -78,17 +81,111 @@ def test_certificate_counts_zeros_minus_poles(vkds, vcs):
     assert annulus.winding + annulus.poles == len(annulus.roots) == 12
 
 
+def test_a_hat_equals_the_numpy_reference(vehicle):
+    for s in (-3 + 40j, 1 + 5j, -50 + 300j, 2.5 - 7j):
+        got = modal.a_hat(vehicle, s)
+        ref = a_hat_reference(vehicle, s)
+        assert got.shape == ref.shape == ((26, 26) if vehicle.suspension == "kds" else (14, 14))
+        np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
 def test_log_abs_det_equals_numpy_slogdet_of_the_26x26(vehicle):
     points = np.array([-3 + 40j, 1 + 5j, -50 + 300j, 2.5 - 7j])
-    got = modal.log_abs_det(vehicle, points)
-    for s, value in zip(points, got, strict=True):
-        T = s * np.eye(modal.a_hat(vehicle, s).shape[0]) - modal.a_hat(vehicle, s)
-        sign, ref = np.linalg.slogdet(T)
-        assert value == pytest.approx(ref, rel=1e-10, abs=1e-8)
+    for lines in modal.LINES:
+        got = modal.log_abs_det(vehicle, points, lines)
+        for s, value in zip(points, got, strict=True):
+            A = modal.a_hat(vehicle, s, lines)
+            sign, ref = np.linalg.slogdet(s * np.eye(A.shape[0]) - A)
+            assert value == pytest.approx(ref, rel=1e-10, abs=1e-8)
     # Any shape in, the same shape out.
     grid = np.linspace(-5, 1, 6)[:, None] + 1j * np.linspace(1, 50, 4)[None, :]
     assert modal.log_abs_det(vehicle, grid).shape == (6, 4)
     assert np.ndim(modal.log_abs_det(vehicle, 1 + 1j)) == 0
+
+
+def test_one_and_two_threads_give_identical_arrays(vkds):
+    s = np.linspace(-150, 10, 40)[:, None] + 1j * np.linspace(0, 190, 30)[None, :]
+    for lines in modal.LINES:
+        one = modal.log_abs_det(vkds, s, lines, threads=1)
+        two = modal.log_abs_det(vkds, s, lines, threads=2)
+        assert np.array_equal(one, two)
+        assert np.array_equal(modal.dlog_det(vkds, s, lines, 1), modal.dlog_det(vkds, s, lines, 2))
+        a, b = (modal.landscape(vkds, 30.0, 40, lines, threads=t) for t in (1, 2))
+        assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    for bad in (0, 2000, 1.5, "2"):
+        with pytest.raises(InvalidInputError) as err:
+            modal.log_abs_det(vkds, s, threads=bad)
+        assert err.value.what == "threads"
+
+
+def test_landscape_is_the_cores_grid(vkds):
+    land = modal.landscape(vkds, (2.0, 30.0), n=9)
+    r = 2 * math.pi * 30.0
+    assert land.radius == r
+    assert (land.re[0], land.im[0], land.im[-1]) == (-r, 0.0, r)
+    assert land.re[-1] == pytest.approx(0.05 * r, rel=1e-15)
+    S = land.re[:, None] + 1j * land.im[None, :]
+    assert np.array_equal(land.log_abs_det, modal.log_abs_det(vkds, S))
+    with pytest.raises(InvalidInputError):
+        modal.landscape(vkds, 30.0, n=1)
+
+
+def test_constants_come_from_the_core():
+    assert modal.LABELS == tuple(_core.MODE_LABELS)
+    assert modal.SHAPE_DOFS == tuple(_core.SHAPE_DOFS) == tuple(kds.Vehicle.paper().state_names[:7])
+    assert len(modal.SHAPE_SYMBOLS) == len(modal.SHAPE_DOFS)
+    assert modal.LINES == tuple(_core.LINE_MODELS) == ("lumped", "distributed")
+    assert modal.ENERGY_SHARES == ("body", "wheels", "bars", "fluid")
+    assert modal.GRID == _core.SEARCH_GRID
+    assert inspect.signature(modal.modes).parameters["grid"].default == _core.SEARCH_GRID
+    assert modal.BAND_HZ == _core.SEARCH_BAND_HZ
+    assert modal.Mode is _core.Mode and modal.SearchResult is _core.SearchResult
+
+
+def test_modes_and_search_results_pickle(vkds):
+    res = vkds.modes("det")
+    raw = _core.modal_search(vkds.core, 0.0, 30.0, "lumped")
+    for m in res:
+        back = pickle.loads(pickle.dumps(m))
+        assert isinstance(back, modal.Mode)
+        assert (back.eigenvalue, back.label, back.energy) == (m.eigenvalue, m.label, m.energy)
+        assert back.frequency_hz == m.frequency_hz
+        assert back.damping_ratio == m.damping_ratio or math.isnan(m.damping_ratio)
+        assert np.array_equal(back.shape, m.shape)
+    back = pickle.loads(pickle.dumps(raw))
+    assert np.array_equal(back.roots, raw.roots)
+    assert (back.winding, back.poles, back.radii, back.newton_iterations) == (
+        raw.winding,
+        raw.poles,
+        raw.radii,
+        raw.newton_iterations,
+    )
+    assert [m.eigenvalue for m in back.modes] == [m.eigenvalue for m in raw.modes]
+    assert "SearchResult(" in repr(raw) and "Mode(" in repr(raw.modes[0])
+    again = pickle.loads(pickle.dumps(res))
+    assert [m.eigenvalue for m in again] == [m.eigenvalue for m in res]
+
+
+def test_mode_construction_and_with_eigenvalue(vkds):
+    m = next(m for m in vkds.modes("det") if m.label == "roll")
+    rebuilt = modal.Mode(m.eigenvalue, list(m.shape), m.label, m.energy)
+    assert (rebuilt.frequency_hz, rebuilt.damping_ratio) == (m.frequency_hz, m.damping_ratio)
+    assert m.oscillatory
+    z = m.eigenvalue * (1 + 1e-3j)
+    moved = m.with_eigenvalue(z)
+    assert moved.eigenvalue == z and moved.label == "roll"
+    assert moved.frequency_hz == abs(z) / (2 * math.pi)
+    assert moved.damping_ratio == -z.real / abs(z)
+    assert np.array_equal(moved.shape, m.shape)
+    for args, what in [
+        ((complex("nan"), m.shape, m.label, m.energy), "eigenvalue"),
+        ((m.eigenvalue, m.shape[:6], m.label, m.energy), "shape"),
+        ((m.eigenvalue, m.shape, "wobble", m.energy), "label"),
+        ((m.eigenvalue, m.shape, m.label, {"body": 1.0}), "energy"),
+    ]:
+        with pytest.raises(InvalidInputError) as err:
+            modal.Mode(*args)
+        assert err.value.what == what
 
 
 def test_jacobi_derivative_is_the_derivative_of_log_det(vkds):
@@ -198,8 +295,12 @@ def test_plots_return_figures(vkds):
     assert isinstance(fig, Figure) and len(fig.axes) >= 2
     assert isinstance(landscape(vkds, n=16, kind="contour", result=res), Figure)
     assert isinstance(mode_shapes(res), Figure)
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(InvalidInputError) as err:
         landscape(vkds, kind="nope", result=res)
+    assert err.value.what == "kind"
+    with pytest.raises(InvalidInputError) as err:
+        mode_shapes(res, which=[999])
+    assert err.value.what == "which"
 
 
 def test_cli_modes(capsys, tmp_path):
@@ -224,8 +325,9 @@ def test_cli_modes(capsys, tmp_path):
 )
 def test_bad_band_raises(vkds, band):
     for method in ("eig", "det"):
-        with pytest.raises(InvalidInputError):
+        with pytest.raises(InvalidInputError) as err:
             vkds.modes(method, band_hz=band)
+        assert err.value.what == "band_hz"
 
 
 def test_bad_inputs_raise_kds_errors(vkds):
@@ -235,9 +337,18 @@ def test_bad_inputs_raise_kds_errors(vkds):
         modal.log_abs_det(vkds, np.array([np.inf]))
     with pytest.raises(InvalidInputError):
         modal.log_abs_det(vkds, [1j], lines="wavy")
-    with pytest.raises(InvalidInputError):
-        vkds.modes("magic")
-    with pytest.raises(InvalidInputError):
-        vkds.modes("eig", lines="distributed")
+    for call, what in [
+        (lambda: vkds.modes("magic"), "method"),
+        (lambda: vkds.modes("eig", lines="distributed"), "lines"),
+        (lambda: vkds.modes("det", lines="wavy"), "lines"),
+        (lambda: modal.modes(vkds, "det", grid=2), "grid"),
+        (lambda: modal.modes(vkds, "det", grid=48.0), "grid"),
+        (lambda: vkds.modes("det").by_label("wobble"), "label"),
+        (lambda: modal.log_abs_det(vkds, ["x"]), "s"),
+        (lambda: modal.a_hat(vkds, "x"), "s"),
+    ]:
+        with pytest.raises(InvalidInputError) as err:
+            call()
+        assert err.value.what == what
     with pytest.raises(KdsError):
-        kds.modal.modes(vkds, "det", grid=2)
+        _core.modal_search(vkds.core, 0.0, 30.0, "lumped", 2)

@@ -42,26 +42,40 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterator, Sequence
+import numbers
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
+import numpy.typing as npt
 
 from kds import _core
+from kds._validation import choice, finite, integer, vector
+from kds._validation import threads as _threads
 from kds.errors import InvalidInputError
 
 if TYPE_CHECKING:
     import pandas as pd
 
-    from kds._typing import VehicleLike as Vehicle
+    from kds._typing import VehicleLike
 
 __all__ = [
     "Mode",
+    "SearchResult",
     "ModalResult",
+    "Landscape",
     "LABELS",
     "SHAPE_DOFS",
+    "SHAPE_SYMBOLS",
+    "ENERGY_SHARES",
+    "METHODS",
+    "LINES",
+    "GRID",
+    "BAND_HZ",
     "modes",
+    "band",
+    "landscape",
     "log_abs_det",
     "dlog_det",
     "lumped_poles",
@@ -69,71 +83,37 @@ __all__ = [
     "format_complex",
 ]
 
+_F64 = npt.NDArray[np.float64]
+_C128 = npt.NDArray[np.complex128]
+
+#: One mode (the core's class): ``eigenvalue`` (1/s, ``Im λ ≥ 0``, exactly 0 for the
+#: fluid-volume root), ``frequency_hz``, ``damping_ratio`` (NaN for λ = 0), ``shape`` (complex,
+#: on :data:`SHAPE_DOFS`, 1 at the largest-magnitude entry), ``label`` (one of :data:`LABELS`),
+#: ``energy`` (shares of the stored energy by :data:`ENERGY_SHARES` name, sum 1) and
+#: ``oscillatory``. It pickles; ``Mode(eigenvalue, shape, label, energy)`` rebuilds one.
+Mode = _core.Mode
+#: The certified search's raw result (the core's class): ``modes``, ``roots``, ``winding``,
+#: ``poles``, ``radii`` (rad/s) and ``newton_iterations``.
+SearchResult = _core.SearchResult
+
 #: Every label a mode can get.
-LABELS = (
-    "bounce",
-    "pitch",
-    "roll",
-    "hop-sync",
-    "hop-front-rear",
-    "hop-left-right",
-    "hop-warp",
-    "hydraulic",
-    "non-oscillatory",
-)
+LABELS: tuple[str, ...] = tuple(_core.MODE_LABELS)
 #: The coordinates of a mode shape (m, rad, rad, m, m, m, m).
-SHAPE_DOFS = ("z_s", "theta", "phi", "z_A", "z_B", "z_C", "z_D")
-_SHAPE_ROWS = ("z_s", "θ", "φ", "z_A", "z_B", "z_C", "z_D")
-METHODS = ("eig", "det", "paper")
-LINES = ("lumped", "distributed")
-
-
-@dataclass(frozen=True, eq=False)
-class Mode:
-    """One mode: a complex pair (upper member) or a real root.
-
-    Attributes
-    ----------
-    eigenvalue : complex
-        λ (1/s), ``Im λ ≥ 0``; exactly 0 for the fluid-volume root.
-    frequency_hz : float
-        Natural frequency ``|λ|/2π`` (Hz).
-    damping_ratio : float
-        ``−Re λ/|λ|`` (1 for a decaying real root, NaN for λ = 0).
-    shape : ndarray of complex, shape (7,)
-        The mode on ``[z_s, θ, φ, z_A, z_B, z_C, z_D]`` (m, rad), 1 at the largest-magnitude entry.
-    label : str
-        One of :data:`LABELS`.
-    energy : dict of str to float
-        Shares of the stored energy (sum 1): ``body`` (body kinetic and suspension springs),
-        ``wheels`` (wheel kinetic and tyres), ``bars`` (bar kinetic and torsion), ``fluid``
-        (chambers, accumulator gas and line inertia).
-    """
-
-    eigenvalue: complex
-    frequency_hz: float
-    damping_ratio: float
-    shape: np.ndarray
-    label: str
-    energy: dict[str, float]
-
-    @property
-    def oscillatory(self) -> bool:
-        """True for a complex pair."""
-        return self.label != "non-oscillatory"
-
-    @classmethod
-    def _from_core(cls, d: dict[str, Any]) -> Mode:
-        shape = np.asarray(d["shape"], dtype=complex)
-        shape.setflags(write=False)
-        return cls(
-            eigenvalue=complex(d["eigenvalue"]),
-            frequency_hz=float(d["frequency_hz"]),
-            damping_ratio=float(d["damping_ratio"]),
-            shape=shape,
-            label=str(d["label"]),
-            energy={k: float(v) for k, v in d["energy"].items()},
-        )
+SHAPE_DOFS: tuple[str, ...] = tuple(_core.SHAPE_DOFS)
+#: The same coordinates as the paper's Table 1 prints them (rows of :meth:`ModalResult.to_frame`).
+SHAPE_SYMBOLS: tuple[str, ...] = tuple(_core.SHAPE_SYMBOLS)
+#: The parts of a mode's stored energy (the keys of :attr:`Mode.energy`): ``body`` (body kinetic
+#: and suspension springs), ``wheels`` (wheel kinetic and tyres), ``bars`` (bar kinetic and
+#: torsion), ``fluid`` (chambers, accumulator gas and line inertia).
+ENERGY_SHARES: tuple[str, ...] = tuple(_core.ENERGY_SHARES)
+#: The methods of :func:`modes` (``paper`` runs here, in SciPy; the others in the core).
+METHODS: tuple[str, ...] = ("eig", "det", "paper")
+#: The line models of the core.
+LINES: tuple[str, ...] = tuple(_core.LINE_MODELS)
+#: Points per side of the ``log|det|`` landscape that seeds the search, by default.
+GRID: int = _core.SEARCH_GRID
+#: The band searched by ``det`` and ``paper`` when none is given (Hz).
+BAND_HZ: tuple[float, float] = _core.SEARCH_BAND_HZ
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,9 +125,9 @@ class ModalResult:
     modes : tuple of Mode
         Sorted by natural frequency.
     method : str
-        ``"eig"``, ``"det"`` or ``"paper"``.
+        One of :data:`METHODS`.
     lines : str
-        ``"lumped"`` or ``"distributed"``.
+        One of :data:`LINES`.
     band_hz : tuple of float or None
         The natural-frequency band searched (None: every eigenvalue, ``method="eig"``).
     suspension : str
@@ -160,6 +140,9 @@ class ModalResult:
         (zeros minus poles) and the number of poles of ``Y(s)`` inside; their sum is the root count.
     missed : tuple of complex
         ``method="paper"``: the certified roots (upper half-plane) Nelder–Mead did not reach.
+    info : dict
+        ``det``: contour ``radii`` (rad/s) and ``newton_iterations``; ``paper``: ``starts``,
+        ``spurious`` minima and ``max_error`` against the certified roots.
     """
 
     modes: tuple[Mode, ...]
@@ -167,7 +150,7 @@ class ModalResult:
     lines: str
     band_hz: tuple[float, float] | None
     suspension: str
-    roots: np.ndarray
+    roots: _C128
     winding: int | None = None
     poles: int | None = None
     missed: tuple[complex, ...] = ()
@@ -183,22 +166,23 @@ class ModalResult:
         return self.modes[i]
 
     @property
-    def eigenvalues(self) -> np.ndarray:
+    def eigenvalues(self) -> _C128:
         """λ of every mode (upper half-plane), 1/s."""
         return np.array([m.eigenvalue for m in self.modes], dtype=complex)
 
     @property
-    def frequencies_hz(self) -> np.ndarray:
+    def frequencies_hz(self) -> _F64:
+        """Natural frequency of every mode (Hz)."""
         return np.array([m.frequency_hz for m in self.modes])
 
     @property
     def labels(self) -> list[str]:
+        """The label of every mode."""
         return [m.label for m in self.modes]
 
     def by_label(self, label: str) -> list[Mode]:
-        """The modes with ``label``."""
-        if label not in LABELS:
-            raise InvalidInputError(f"unknown mode label {label!r}; labels are {', '.join(LABELS)}")
+        """The modes with ``label`` (one of :data:`LABELS`)."""
+        label = choice("label", label, LABELS)
         return [m for m in self.modes if m.label == label]
 
     def _column_names(self) -> list[str]:
@@ -211,7 +195,7 @@ class ModalResult:
 
     def to_frame(self, numeric: bool = False, digits: int = 2) -> pd.DataFrame:
         """A table laid out like the paper's Table 1: one column per mode, rows ``f (Hz)``,
-        ``ζ`` and the seven shape entries.
+        ``ζ`` and the seven shape entries (:data:`SHAPE_SYMBOLS`).
 
         Parameters
         ----------
@@ -219,10 +203,14 @@ class ModalResult:
             Keep numbers (complex shapes) instead of the paper's printed form ``0.56 − 0.21i``.
         digits : int
             Decimals of the shape entries when printing.
+
+        Returns
+        -------
+        pandas.DataFrame
         """
         import pandas as pd
 
-        rows = ["f (Hz)", "ζ", *_SHAPE_ROWS]
+        rows = ["f (Hz)", "ζ", *SHAPE_SYMBOLS]
         data = {}
         for name, m in zip(self._column_names(), self.modes, strict=True):
             if numeric:
@@ -269,6 +257,30 @@ class ModalResult:
         return json.dumps(doc, indent=2)
 
 
+class Landscape(NamedTuple):
+    """``log|det(sI − Â(s))|`` on the core's grid over the upper s-plane: ``Re s`` from
+    ``−r`` to ``0.05 r``, ``Im s`` from 0 to ``r``, ``r = 2π f_hi``.
+
+    Attributes
+    ----------
+    re : ndarray of float, shape (n,)
+        ``Re s`` of the rows (1/s).
+    im : ndarray of float, shape (n,)
+        ``Im s`` of the columns (rad/s).
+    log_abs_det : ndarray of float, shape (n, n)
+        ``log|det|`` at ``re[i] + 1j * im[j]`` (``−inf`` at an exact root).
+    """
+
+    re: _F64
+    im: _F64
+    log_abs_det: _F64
+
+    @property
+    def radius(self) -> float:
+        """``r = 2π f_hi`` (rad/s), the top of the ``Im s`` axis."""
+        return float(self.im[-1])
+
+
 def format_complex(z: complex, digits: int = 2) -> str:
     """``0.56 − 0.21i`` (the paper's form; a real number prints without the imaginary part)."""
     re, im = round(z.real, digits), round(z.imag, digits)
@@ -279,50 +291,51 @@ def format_complex(z: complex, digits: int = 2) -> str:
     return f"{re:.{digits}f} {sign} {abs(im):.{digits}f}i"
 
 
-# ---- band, inputs ---------------------------------------------------------------------------
+# ---- inputs ---------------------------------------------------------------------------------
 
 
-def _band(band_hz: float | Sequence[float] | None, default: tuple[float, float] | None):
-    if band_hz is None:
-        return default
-    if np.isscalar(band_hz):
-        lo, hi = 0.0, float(band_hz)  # type: ignore[arg-type]
+def band(band_hz: float | Sequence[float]) -> tuple[float, float]:
+    """A natural-frequency band ``f_hi`` or ``(f_lo, f_hi)`` (Hz) as ``(f_lo, f_hi)``.
+
+    Raises
+    ------
+    InvalidInputError
+        Not one or two finite numbers with ``0 <= f_lo < f_hi``.
+    """
+    if isinstance(band_hz, numbers.Real):
+        lo, hi = 0.0, finite("band_hz", band_hz, "Hz")
     else:
-        values = [float(v) for v in band_hz]  # type: ignore[union-attr]
-        if len(values) != 2:
-            raise InvalidInputError(f"band_hz must be f_hi or (f_lo, f_hi), got {band_hz!r}")
-        lo, hi = values
-    if not (math.isfinite(lo) and math.isfinite(hi)) or lo < 0 or hi <= lo:
-        raise InvalidInputError(
-            f"band_hz: must be finite with 0 <= f_lo < f_hi (Hz), got ({lo}, {hi})"
+        values = list(band_hz) if isinstance(band_hz, Iterable) else []
+        if len(values) != 2 or isinstance(band_hz, (str, bytes)):
+            raise InvalidInputError.of(
+                "band_hz", f"must be f_hi or (f_lo, f_hi) in Hz, got {band_hz!r}"
+            )
+        lo, hi = (finite("band_hz", v, "Hz") for v in values)
+    if lo < 0 or hi <= lo:
+        raise InvalidInputError.of(
+            "band_hz", f"must be finite with 0 <= f_lo < f_hi (Hz), got ({lo}, {hi})"
         )
     return (lo, hi)
 
 
 def _lines(lines: str) -> str:
-    if lines not in LINES:
-        raise InvalidInputError(f"lines must be one of {LINES}, got {lines!r}")
-    return lines
+    return choice("lines", lines, LINES)
 
 
-def _points(s: Any) -> tuple[np.ndarray, tuple[int, ...]]:
-    try:
-        arr = np.asarray(s, dtype=complex)
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"s must be complex numbers, got {type(s).__name__}") from None
-    if not np.all(np.isfinite(arr)):
-        raise InvalidInputError("s: every point must be finite (no NaN or inf)")
-    return np.ascontiguousarray(arr.ravel()), arr.shape
+def _points(s: npt.ArrayLike) -> tuple[_C128, tuple[int, ...]]:
+    """Points of the s-plane as a flat, finite complex array, and the shape to give back."""
+    return vector("s", np.ravel(s), dtype=np.complex128), np.shape(s)
 
 
 # ---- public functions -----------------------------------------------------------------------
 
 
-def log_abs_det(vehicle: Vehicle, s: Any, lines: str = "lumped") -> np.ndarray:
+def log_abs_det(
+    vehicle: VehicleLike, s: npt.ArrayLike, lines: str = "lumped", threads: int | None = None
+) -> _F64:
     """``log|det(sI − Â(s))|`` of the 26×26 matrix (14×14 ``sI − A`` for the VCS).
 
-    Evaluated in Rust, in parallel (rayon; ``RAYON_NUM_THREADS`` caps the threads) with the GIL
-    released.
+    Evaluated in Rust, in a pool of ``threads`` threads with the GIL released.
 
     Parameters
     ----------
@@ -330,6 +343,8 @@ def log_abs_det(vehicle: Vehicle, s: Any, lines: str = "lumped") -> np.ndarray:
     s : complex array_like, any shape
         Points of the s-plane (1/s).
     lines : {"lumped", "distributed"}
+    threads : int, optional
+        Threads of the call (default: ``RAYON_NUM_THREADS``, else every core).
 
     Returns
     -------
@@ -337,73 +352,92 @@ def log_abs_det(vehicle: Vehicle, s: Any, lines: str = "lumped") -> np.ndarray:
         ``−inf`` where the matrix is exactly singular.
     """
     flat, shape = _points(s)
-    out = _core.modal_log_abs_det(vehicle.core, flat, _lines(lines))
+    out = _core.modal_log_abs_det(vehicle.core, flat, _lines(lines), _threads(threads))
     return np.asarray(out).reshape(shape)
 
 
-def dlog_det(vehicle: Vehicle, s: Any, lines: str = "lumped") -> np.ndarray:
-    """``d/ds log det(sI − Â(s)) = tr(T⁻¹ T′)`` (Jacobi's formula), the shape of ``s``."""
+def dlog_det(
+    vehicle: VehicleLike, s: npt.ArrayLike, lines: str = "lumped", threads: int | None = None
+) -> _C128:
+    """``d/ds log det(sI − Â(s)) = tr(T⁻¹ T′)`` (Jacobi's formula), the shape of ``s``.
+
+    Parameters and threads as :func:`log_abs_det`.
+    """
     flat, shape = _points(s)
-    return np.asarray(_core.modal_dlog_det(vehicle.core, flat, _lines(lines))).reshape(shape)
+    out = _core.modal_dlog_det(vehicle.core, flat, _lines(lines), _threads(threads))
+    return np.asarray(out).reshape(shape)
 
 
-def a_hat(vehicle: Vehicle, s: complex) -> np.ndarray:
-    """The paper's ``Â(s)`` (26×26; the 14×14 ``A`` for the VCS) built in NumPy from the linear
-    model and the lumped-line admittance ``Y(s)`` — the reference the Rust evaluation is checked
-    (and benchmarked) against.
+def landscape(
+    vehicle: VehicleLike,
+    band_hz: float | Sequence[float] = BAND_HZ[1],
+    n: int = GRID,
+    lines: str = "lumped",
+    threads: int | None = None,
+) -> Landscape:
+    """``log|det(sI − Â(s))|`` on the core's ``n × n`` grid up to the band's ``f_hi``: the
+    landscape whose minima seed the search (and the paper's Fig. 5).
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    band_hz : float or (float, float)
+        The band; its top ``f_hi`` sets the grid's radius ``2π f_hi``.
+    n : int
+        Points per side (2 to ``LANDSCAPE_MAX_GRID``).
+    lines : {"lumped", "distributed"}
+    threads : int, optional
+        Threads of the call (default: ``RAYON_NUM_THREADS``, else every core).
+
+    Returns
+    -------
+    Landscape
+    """
+    f_hi = band(band_hz)[1]
+    n = integer("n", n, 2, _core.LANDSCAPE_MAX_GRID)
+    re, im, values = _core.modal_landscape(vehicle.core, f_hi, n, _lines(lines), _threads(threads))
+    return Landscape(np.asarray(re), np.asarray(im), np.asarray(values))
+
+
+def a_hat(vehicle: VehicleLike, s: complex, lines: str = "lumped") -> _C128:
+    """The paper's ``Â(s)`` from the core: 26×26 for the VKDS (the linear ``A`` without the
+    line flows and accumulator pressures, whose effect is the chamber admittance ``Y(s)`` of
+    ``lines``), the 14×14 ``A`` for the VCS.
 
     Parameters
     ----------
     vehicle : Vehicle
     s : complex
         A point of the s-plane (1/s).
+    lines : {"lumped", "distributed"}
 
     Returns
     -------
-    ndarray of complex
+    ndarray of complex, shape (n, n)
     """
-    lin = vehicle.linearize()
-    nq = lin.M.shape[0]
-    if vehicle.suspension != "kds":
-        return lin.A.astype(complex)
-    h = vehicle.hydraulic_constants()
-    e_tilde = vehicle.params["E"] / vehicle.params["V_c0"]
-    y_p = 1.0 / (h["inertance"] * s + h["resistance"])
-    y_a = h["compliance"] * s
-    circuit = y_p * np.eye(2) - y_p**2 / (2 * y_p + y_a) * np.ones((2, 2))
-    Y = np.zeros((4, 4), dtype=complex)
-    for idx in ([0, 2], [1, 3]):  # (ft, rt) and (fb, rb)
-        Y[np.ix_(idx, idx)] = circuit
-    Minv = np.diag(1.0 / np.diag(lin.M))
-    out = np.zeros((2 * nq + 4, 2 * nq + 4), dtype=complex)
-    out[:nq, nq : 2 * nq] = np.eye(nq)
-    out[nq : 2 * nq, :nq] = -Minv @ lin.K
-    out[nq : 2 * nq, nq : 2 * nq] = -Minv @ lin.C
-    out[nq : 2 * nq, 2 * nq :] = Minv @ lin.G
-    out[2 * nq :, nq : 2 * nq] = e_tilde * lin.S
-    out[2 * nq :, 2 * nq :] = -e_tilde * (Y + lin.H_l)
-    return out
+    return np.asarray(_core.modal_a_hat(vehicle.core, s, _lines(lines)))
 
 
-def lumped_poles(vehicle: Vehicle) -> np.ndarray:
+def lumped_poles(vehicle: VehicleLike) -> _C128:
     """Poles of ``det(sI − Â(s))`` for lumped lines: per circuit ``L s + R = 0`` (``y_p = ∞``)
     and ``C_a s (L s + R) + 2 = 0`` (``2 y_p + y_a = 0``), each once per circuit (6 in all; none
     for the VCS)."""
     return np.asarray(_core.modal_lumped_poles(vehicle.core))
 
 
-def _both_members(upper: Sequence[complex]) -> np.ndarray:
+def _both_members(upper: Sequence[complex]) -> _C128:
     """Roots of upper-half-plane modes with the conjugate of each pair added, sorted by |λ|."""
     roots = list(upper) + [z.conjugate() for z in upper if z.imag > 0]
     return np.array(sorted(roots, key=abs), dtype=complex)
 
 
 def modes(
-    vehicle: Vehicle,
+    vehicle: VehicleLike,
     method: str = "eig",
     band_hz: float | Sequence[float] | None = None,
     lines: str = "lumped",
-    grid: int = 48,
+    grid: int = GRID,
+    threads: int | None = None,
 ) -> ModalResult:
     """The modes of ``vehicle``; see the module docstring for the methods.
 
@@ -413,11 +447,13 @@ def modes(
     method : {"eig", "det", "paper"}
     band_hz : float or (float, float), optional
         Natural-frequency band (Hz): ``f_hi`` or ``(f_lo, f_hi)``. Default: every eigenvalue
-        for ``eig``, ``(0, 30)`` for ``det`` and ``paper``.
+        for ``eig``, :data:`BAND_HZ` for ``det`` and ``paper``.
     lines : {"lumped", "distributed"}
         Line model (``det`` and ``paper``; ``eig`` is the lumped 32-state model).
     grid : int
         Points per side of the ``log|det|`` landscape that seeds the search.
+    threads : int, optional
+        Threads of the ``paper`` method's landscape (the ``det`` search runs on one thread).
 
     Returns
     -------
@@ -426,73 +462,72 @@ def modes(
     Raises
     ------
     InvalidInputError
-        Unknown method or lines, a bad band.
+        Unknown method or lines, a bad band or grid.
     ConvergenceError
         ``det``: the argument principle counts a different number of roots than were found.
     """
-    if method not in METHODS:
-        raise InvalidInputError(f"method must be one of {METHODS}, got {method!r}")
+    method = choice("method", method, METHODS)
     lines = _lines(lines)
+    threads = _threads(threads)
     if method == "eig":
         if lines != "lumped":
-            raise InvalidInputError(
-                "lines='distributed' has no state-space form; use method='det' or 'paper'"
+            raise InvalidInputError.of(
+                "lines", "'distributed' has no state-space form; use method='det' or 'paper'"
             )
-        band = _band(band_hz, None)
-        found = [Mode._from_core(d) for d in _core.modal_eig(vehicle.core)]
-        if band is not None:
-            found = [m for m in found if band[0] <= m.frequency_hz <= band[1]]
-        roots = _both_members([m.eigenvalue for m in found])
+        chosen = None if band_hz is None else band(band_hz)
+        found = list(_core.modal_eig(vehicle.core))
+        if chosen is not None:
+            found = [m for m in found if chosen[0] <= m.frequency_hz <= chosen[1]]
         return ModalResult(
             modes=tuple(found),
             method="eig",
             lines=lines,
-            band_hz=band,
+            band_hz=chosen,
             suspension=vehicle.suspension,
-            roots=roots,
+            roots=_both_members([m.eigenvalue for m in found]),
         )
-    band = _band(band_hz, (0.0, 30.0))
-    if int(grid) < 8:
-        raise InvalidInputError(f"grid must be >= 8 points per side, got {grid}")
-    res = _core.modal_search(vehicle.core, band[0], band[1], lines, int(grid))
+    searched = BAND_HZ if band_hz is None else band(band_hz)
+    grid = integer("grid", grid, _core.SEARCH_MIN_GRID)
+    res = _core.modal_search(vehicle.core, searched[0], searched[1], lines, grid)
     det = ModalResult(
-        modes=tuple(Mode._from_core(d) for d in res["modes"]),
+        modes=tuple(res.modes),
         method="det",
         lines=lines,
-        band_hz=band,
+        band_hz=searched,
         suspension=vehicle.suspension,
-        roots=np.asarray(res["roots"], dtype=complex),
-        winding=int(res["winding"]),
-        poles=int(res["poles"]),
-        info={"radii": tuple(res["radii"]), "newton_iterations": int(res["newton_iterations"])},
+        roots=np.asarray(res.roots),
+        winding=res.winding,
+        poles=res.poles,
+        info={"radii": res.radii, "newton_iterations": res.newton_iterations},
     )
     if method == "det":
         return det
-    return _paper(vehicle, det, band, lines, grid)
+    return _paper(vehicle, det, searched, lines, grid, threads)
 
 
-def _paper(
-    vehicle: Vehicle, det: ModalResult, band: tuple[float, float], lines: str, grid: int
-) -> ModalResult:
-    """Nelder–Mead from the grid minima of log|W(s)|, compared with the certified roots."""
-    from scipy.optimize import minimize
+def _nelder_mead_roots(
+    vehicle: VehicleLike, land: Landscape, band_hz: tuple[float, float], lines: str
+) -> tuple[list[complex], int]:
+    """Nelder–Mead on log|W(s)| from every interior minimum of the landscape (as the paper's
+    ``fminsearch``): the distinct minima it reaches in the band, and the number of starts."""
+    from scipy.optimize import minimize  # type: ignore[import-untyped, unused-ignore]
 
-    r = 2 * math.pi * band[1]
-    re = np.linspace(-r, 0.05 * r, grid)
-    im = np.linspace(0.0, r, grid)
-    S = re[:, None] + 1j * im[None, :]
-    W = log_abs_det(vehicle, S, lines)
-    starts = []
-    for i in range(1, grid - 1):
-        for j in range(1, grid - 1):
-            if W[i, j] <= W[i - 1 : i + 2, j - 1 : j + 2].min():
-                starts.append(S[i, j])
-    scale = r
+    W = land.log_abs_det
+    S = land.re[:, None] + 1j * land.im[None, :]
+    n = len(land.re)
+    starts = [
+        S[i, j]
+        for i in range(1, n - 1)
+        for j in range(1, n - 1)
+        if W[i, j] <= W[i - 1 : i + 2, j - 1 : j + 2].min()
+    ]
+    scale = land.radius
 
-    def objective(x: np.ndarray) -> float:
+    def objective(x: _F64) -> float:
         value = float(log_abs_det(vehicle, complex(x[0], x[1]) * scale, lines))
         return value if math.isfinite(value) else -1e300
 
+    lo, hi = 2 * math.pi * band_hz[0], 2 * math.pi * band_hz[1]
     found: list[complex] = []
     for s0 in starts:
         x0 = np.array([s0.real, s0.imag]) / scale
@@ -505,38 +540,40 @@ def _paper(
         z = complex(opt.x[0], opt.x[1]) * scale
         if abs(z.imag) < 1e-6 * scale:
             z = complex(z.real, 0.0)
-        lo, hi = 2 * math.pi * band[0], 2 * math.pi * band[1]
         if z.imag >= 0 and lo <= abs(z) <= hi and not any(abs(z - f) < 1e-6 * scale for f in found):
             found.append(z)
-    tol = 1e-4 * scale
+    return found, len(starts)
+
+
+def _paper(
+    vehicle: VehicleLike,
+    det: ModalResult,
+    band_hz: tuple[float, float],
+    lines: str,
+    grid: int,
+    threads: int | None,
+) -> ModalResult:
+    """Nelder–Mead from the grid minima of log|W(s)|, compared with the certified roots."""
+    land = landscape(vehicle, band_hz[1], grid, lines, threads)
+    found, starts = _nelder_mead_roots(vehicle, land, band_hz, lines)
+    tol = 1e-4 * land.radius
     upper = [m.eigenvalue for m in det.modes]
     missed = tuple(z for z in upper if not any(abs(z - f) < tol for f in found))
     matched = [m for m in det.modes if m.eigenvalue not in missed]
     spurious = [f for f in found if not any(abs(f - z) < tol for z in upper)]
-    modes_found = []
-    for m in matched:
-        z = min(found, key=lambda f: abs(f - m.eigenvalue))
-        modes_found.append(
-            Mode(
-                eigenvalue=z,
-                frequency_hz=abs(z) / (2 * math.pi),
-                damping_ratio=-z.real / abs(z) if z != 0 else float("nan"),
-                shape=m.shape,
-                label=m.label,
-                energy=m.energy,
-            )
-        )
-    roots = _both_members([m.eigenvalue for m in modes_found])
+    modes_found = [
+        m.with_eigenvalue(min(found, key=lambda f: abs(f - m.eigenvalue))) for m in matched
+    ]
     return ModalResult(
         modes=tuple(modes_found),
         method="paper",
         lines=lines,
-        band_hz=band,
+        band_hz=band_hz,
         suspension=vehicle.suspension,
-        roots=roots,
+        roots=_both_members([m.eigenvalue for m in modes_found]),
         missed=missed,
         info={
-            "starts": len(starts),
+            "starts": starts,
             "spurious": spurious,
             "max_error": max(
                 (
