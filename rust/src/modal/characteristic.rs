@@ -379,22 +379,23 @@ impl ModalSystem {
     fn fill(&self, s: C64, x: &mut Mat, dx: Option<&mut Mat>) {
         let nq = self.n_q;
         let s2 = s * s;
-        for i in 0..nq {
-            for j in 0..nq {
-                x[i][j] = s * self.damping[i][j] + self.stiffness[i][j];
+        for (i, row) in x.iter_mut().enumerate().take(nq) {
+            let coefficients = self.damping[i].iter().zip(&self.stiffness[i]);
+            for (v, (c, k)) in row.iter_mut().zip(coefficients).take(nq) {
+                *v = s * c + k;
             }
-            x[i][i] += s2 * self.mass[i];
+            row[i] += s2 * self.mass[i];
         }
         let adm = self.has_hydraulics().then(|| self.admittance(s));
         if let Some(y) = &adm {
             self.fill_hydraulic(s, y, x);
         }
         if let Some(d) = dx {
-            for i in 0..nq {
-                for j in 0..nq {
-                    d[i][j] = C64::new(self.damping[i][j], 0.0);
+            for (i, row) in d.iter_mut().enumerate().take(nq) {
+                for (v, c) in row.iter_mut().zip(&self.damping[i]).take(nq) {
+                    *v = C64::new(*c, 0.0);
                 }
-                d[i][i] += 2.0 * s * self.mass[i];
+                row[i] += 2.0 * s * self.mass[i];
             }
             if let Some(y) = &adm {
                 self.fill_hydraulic_derivative(y, d);
@@ -405,23 +406,24 @@ impl ModalSystem {
     /// The coupling blocks −G σ, −s S σ and the σ²-scaled pressure block of X(s).
     fn fill_hydraulic(&self, s: C64, y: &Admittance, x: &mut Mat) {
         let (nq, np, sig) = (self.n_q, self.n_p, self.sigma);
-        for i in 0..nq {
-            for j in 0..np {
-                x[i][nq + j] = C64::new(-self.g[i][j] * sig, 0.0);
-                x[nq + j][i] = -s * (self.s[j][i] * sig);
+        for (row, g) in x.iter_mut().zip(&self.g).take(nq) {
+            for (v, g) in row[nq..nq + np].iter_mut().zip(g) {
+                *v = C64::new(-g * sig, 0.0);
             }
         }
-        for i in 0..np {
-            for j in 0..np {
-                // Chambers i, j share a circuit when both are top (even) or both bottom (odd).
-                let mut v = C64::new(self.leak[i][j], 0.0);
+        for (i, (row, s_row)) in x[nq..nq + np].iter_mut().zip(&self.s).enumerate() {
+            for (v, sv) in row[..nq].iter_mut().zip(s_row) {
+                *v = -s * (sv * sig);
+            }
+            for (j, v) in row[nq..nq + np].iter_mut().enumerate() {
+                let mut e = C64::new(self.leak[i][j], 0.0);
                 if i % 2 == j % 2 {
-                    v -= y.beta;
+                    e -= y.beta;
                 }
                 if i == j {
-                    v += y.alpha + s * self.chamber_compliance;
+                    e += y.alpha + s * self.chamber_compliance;
                 }
-                x[nq + i][nq + j] = v * (sig * sig);
+                *v = e * (sig * sig);
             }
         }
     }
@@ -429,22 +431,22 @@ impl ModalSystem {
     /// The hydraulic blocks of X'(s).
     fn fill_hydraulic_derivative(&self, y: &Admittance, d: &mut Mat) {
         let (nq, np, sig) = (self.n_q, self.n_p, self.sigma);
-        for i in 0..nq {
-            for j in 0..np {
-                d[i][nq + j] = ZERO;
-                d[nq + j][i] = C64::new(-self.s[j][i] * sig, 0.0);
-            }
+        for row in d.iter_mut().take(nq) {
+            row[nq..nq + np].fill(ZERO);
         }
-        for i in 0..np {
-            for j in 0..np {
-                let mut v = ZERO;
+        for (i, (row, s_row)) in d[nq..nq + np].iter_mut().zip(&self.s).enumerate() {
+            for (v, sv) in row[..nq].iter_mut().zip(s_row) {
+                *v = C64::new(-sv * sig, 0.0);
+            }
+            for (j, v) in row[nq..nq + np].iter_mut().enumerate() {
+                let mut e = ZERO;
                 if i % 2 == j % 2 {
-                    v -= y.dbeta;
+                    e -= y.dbeta;
                 }
                 if i == j {
-                    v += y.dalpha + self.chamber_compliance;
+                    e += y.dalpha + self.chamber_compliance;
                 }
-                d[nq + i][nq + j] = v * (sig * sig);
+                *v = e * (sig * sig);
             }
         }
     }
@@ -477,10 +479,11 @@ impl ModalSystem {
         let (log_abs, phase) = lu(&mut x, n, &mut perm);
         let mut trace = ZERO;
         if log_abs.is_finite() {
-            for j in 0..n {
+            // tr(X⁻¹ X') column by column: entry j of X⁻¹ (column j of X').
+            trace = (0..n).fold(ZERO, |acc, j| {
                 let col: [C64; MAX_DIM] = std::array::from_fn(|i| dx[i][j]);
-                trace += lu_solve(&x, n, &perm, &col)[j];
-            }
+                acc + lu_solve(&x, n, &perm, &col)[j]
+            });
         }
         Eval {
             log_abs: log_abs + self.log_scale,

@@ -271,7 +271,11 @@ impl Search<'_> {
             }
             r
         };
-        let lo = if self.r_lo > 0.0 { nudge(self.r_lo) } else { 0.0 };
+        let lo = if self.r_lo > 0.0 {
+            nudge(self.r_lo)
+        } else {
+            0.0
+        };
         let hi = nudge(self.r_hi);
         let (mut winding, mut poles) = self.windings(hi)?;
         if lo > 0.0 {

@@ -65,8 +65,7 @@ fn jacobi_derivative_matches_finite_differences() {
             "{} vs {fd}",
             e.dlog.re
         );
-        let fd_im = (sys.log_abs_det(s + C64::new(0.0, h))
-            - sys.log_abs_det(s - C64::new(0.0, h)))
+        let fd_im = (sys.log_abs_det(s + C64::new(0.0, h)) - sys.log_abs_det(s - C64::new(0.0, h)))
             / (2.0 * h);
         assert!((-e.dlog.im - fd_im).abs() < 1e-5 * fd_im.abs().max(1.0));
     }
@@ -75,8 +74,7 @@ fn jacobi_derivative_matches_finite_differences() {
 #[test]
 fn det_roots_equal_eigenvalues_and_are_certified() {
     for model in [vkds(), vcs()] {
-        let res =
-            det_search(&model, Lines::Lumped, &SearchOptions::default()).expect("certified");
+        let res = det_search(&model, Lines::Lumped, &SearchOptions::default()).expect("certified");
         let (eig, _) = eigen(&model).expect("eig");
         let want: Vec<C64> = eig
             .into_iter()
@@ -160,7 +158,10 @@ fn a_hat_has_the_reduced_determinant() {
             });
             let dense = t.lu().determinant().norm().ln();
             let got = sys.log_abs_det(s);
-            assert!((got - dense).abs() < 1e-9 * dense.abs().max(1.0), "{got} vs {dense}");
+            assert!(
+                (got - dense).abs() < 1e-9 * dense.abs().max(1.0),
+                "{got} vs {dense}"
+            );
         }
     }
 }
@@ -179,7 +180,12 @@ fn parallel_landscape_equals_the_serial_one() {
     assert_eq!(re[0], -par.radius);
     assert!((re[n - 1] - 0.05 * par.radius).abs() < 1e-15 * par.radius);
     assert!((im[0], im[n - 1]) == (0.0, par.radius));
-    for (f_hi, n) in [(0.0, 10), (f64::NAN, 10), (30.0, 1), (30.0, landscape::MAX_GRID + 1)] {
+    for (f_hi, n) in [
+        (0.0, 10),
+        (f64::NAN, 10),
+        (30.0, 1),
+        (30.0, landscape::MAX_GRID + 1),
+    ] {
         assert!(matches!(
             Landscape::log_abs_det(&sys, f_hi, n),
             Err(KdsError::InvalidInput { .. })

@@ -178,9 +178,7 @@ impl PyMode {
             m.eigenvalue.im
         )
     }
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, ModeArgs<'py>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, ModeArgs<'py>)> {
         let py = slf.py();
         let m = &slf.get().inner;
         Ok((
@@ -306,9 +304,7 @@ impl PySearchResult {
             r.radii.1
         )
     }
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(Bound<'py, PyType>, SearchArgs<'py>)> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyType>, SearchArgs<'py>)> {
         let py = slf.py();
         let r = &slf.get().inner;
         Ok((
@@ -396,7 +392,11 @@ fn modal_landscape<'py>(
         .map_err(to_pyerr)?;
     let (re, im) = land.axes();
     let values = PyArray1::from_vec(py, land.values).reshape([n, n])?;
-    Ok((PyArray1::from_vec(py, re), PyArray1::from_vec(py, im), values))
+    Ok((
+        PyArray1::from_vec(py, re),
+        PyArray1::from_vec(py, im),
+        values,
+    ))
 }
 
 /// The certified root search in the band [f_lo, f_hi] Hz.
@@ -435,7 +435,7 @@ fn modal_a_hat<'py>(
     let n = a.nrows();
     // nalgebra is column-major; NumPy wants rows.
     let rows: Vec<Complex64> = (0..n * n).map(|k| a[(k / n, k % n)]).collect();
-    Ok(PyArray1::from_vec(py, rows).reshape([n, n])?)
+    PyArray1::from_vec(py, rows).reshape([n, n])
 }
 
 /// Closed-form poles of det(sI − Â(s)) for lumped lines (empty for the VCS).
