@@ -522,9 +522,12 @@ def _nelder_mead_roots(
         if W[i, j] <= W[i - 1 : i + 2, j - 1 : j + 2].min()
     ]
     scale = land.radius
+    core = vehicle.core
 
     def objective(x: _F64) -> float:
-        value = float(log_abs_det(vehicle, complex(x[0], x[1]) * scale, lines))
+        # The core directly, one point on the calling thread: thousands of calls.
+        point = np.array([complex(x[0], x[1]) * scale])
+        value = float(_core.modal_log_abs_det(core, point, lines, 1)[0])
         return value if math.isfinite(value) else -1e300
 
     lo, hi = 2 * math.pi * band_hz[0], 2 * math.pi * band_hz[1]

@@ -31,7 +31,7 @@ KINDS = ("both", "surface", "contour")
 
 def landscape(
     vehicle: VehicleLike,
-    band_hz: float | Sequence[float] = 30.0,
+    band_hz: float | Sequence[float] = modal.BAND_HZ[1],
     n: int = 160,
     lines: str = "lumped",
     result: ModalResult | None = None,

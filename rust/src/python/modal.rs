@@ -66,11 +66,12 @@ fn map_points<T: Send>(
     threads: Option<usize>,
     f: impl Fn(Complex64) -> T + Sync,
 ) -> crate::error::Result<Vec<T>> {
-    let n = thread_count(threads)?;
-    if n == 1 || points.len() < SERIAL_BELOW {
+    if points.len() < SERIAL_BELOW || threads == Some(1) {
+        // Check a given count; the default needs no check (and finding it costs a system call).
+        thread_count(threads.or(Some(1)))?;
         return Ok(points.iter().map(|z| f(*z)).collect());
     }
-    in_pool(Some(n), || points.par_iter().map(|z| f(*z)).collect())
+    in_pool(threads, || points.par_iter().map(|z| f(*z)).collect())
 }
 
 /// One mode: a complex pair (its upper member) or a real root, with its shape on `SHAPE_DOFS`,
