@@ -1,9 +1,79 @@
 """Type stubs of the Rust extension ``kds._core`` (checked by ``python -m mypy.stubtest``)."""
 
-from typing import Any, final
+from collections.abc import Callable
+from typing import final
 
 import numpy as np
 import numpy.typing as npt
+
+# Every name the extension exports (PyO3 builds the runtime __all__ from them).
+__all__ = [
+    "DEFAULT_MAX_STEPS",
+    "DEFAULT_RTOL",
+    "DEFAULT_SAMPLE_DT",
+    "DYNAMICS",
+    "ENERGY_CHANNELS",
+    "ENERGY_SHARES",
+    "GRAVITY",
+    "INPUT_NAMES",
+    "LANDSCAPE_MAX_GRID",
+    "LINE_MODELS",
+    "METHODS",
+    "MODE_LABELS",
+    "Mode",
+    "Model",
+    "MonteCarloOptions",
+    "ParameterSpec",
+    "RIDE_DEFAULT_DT",
+    "RIDE_DEFAULT_DURATION",
+    "RIDE_DEFAULT_WARMUP",
+    "RIDE_MAX_SAMPLES",
+    "RIDE_SPECTRAL_PANELS",
+    "RIDE_WEIGHTINGS",
+    "RK4_STEPS",
+    "ROAD_BAND",
+    "ROAD_CLASSES",
+    "ROAD_COMPONENT_LIMIT",
+    "ROAD_COMPONENT_RANGE",
+    "ROAD_N0",
+    "ROAD_WAVINESS",
+    "Road",
+    "RoadSpectrum",
+    "SEARCH_BAND_HZ",
+    "SEARCH_GRID",
+    "SEARCH_MIN_GRID",
+    "SHAPE_DOFS",
+    "SHAPE_SYMBOLS",
+    "SUSPENSIONS",
+    "SearchResult",
+    "SimOptions",
+    "StabilityLimit",
+    "Tracks",
+    "Trajectory",
+    "channel_names",
+    "default_dt",
+    "modal_a_hat",
+    "modal_dlog_det",
+    "modal_eig",
+    "modal_landscape",
+    "modal_log_abs_det",
+    "modal_lumped_poles",
+    "modal_search",
+    "parameter_spec",
+    "parameter_specs",
+    "ride_monte_carlo",
+    "ride_output_psd",
+    "ride_slowest_decay_time",
+    "ride_spectral_rms",
+    "rk4_limit",
+    "road_default_components",
+    "road_tracks",
+    "simulate_batch",
+    "simulate_one",
+    "weighting_response",
+    "weighting_sections",
+    "__version__",
+]
 
 # ---- vehicle model and parameter catalogue (rust/src/python/mod.rs) ---------------------------
 
@@ -58,7 +128,7 @@ class ParameterSpec:
     @property
     def description(self) -> str: ...
     def used_for(self, suspension: str) -> bool: ...
-    def __reduce__(self) -> tuple[Any, tuple[str]]: ...
+    def __reduce__(self) -> tuple[Callable[[str], ParameterSpec], tuple[str]]: ...
 
 def parameter_specs() -> list[ParameterSpec]: ...
 def parameter_spec(name: str) -> ParameterSpec: ...

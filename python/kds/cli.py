@@ -16,9 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from kds import __version__, ride, scenarios
+from kds import __version__, modal, ride, scenarios
 from kds.errors import InvalidInputError, KdsError
-from kds.modal import modes
 from kds.ride import WEIGHTINGS
 from kds.simulation import DYNAMICS, simulate_batch
 from kds.simulation import METHODS as SIM_METHODS
@@ -77,7 +76,7 @@ def _modes(args: argparse.Namespace) -> int:
         if args.band_hz is None
         else (args.band_hz if len(args.band_hz) > 1 else args.band_hz[0])
     )
-    result = modes(vehicle, method=args.method, band_hz=band, lines=args.lines)
+    result = modal.modes(vehicle, method=args.method, band_hz=band, lines=args.lines)
     if args.format == "json":
         print(result.to_json())
     elif args.format == "csv":
@@ -237,8 +236,8 @@ def build_parser() -> argparse.ArgumentParser:
     modes = sub.add_parser("modes", help="natural frequencies, damping ratios and mode shapes")
     modes.add_argument("--suspension", choices=SUSPENSIONS, default="kds")
     modes.add_argument("--toml", help="vehicle file (default: the paper preset)")
-    modes.add_argument("--method", choices=("eig", "det", "paper"), default="eig")
-    modes.add_argument("--lines", choices=("lumped", "distributed"), default="lumped")
+    modes.add_argument("--method", choices=modal.METHODS, default="eig")
+    modes.add_argument("--lines", choices=modal.LINES, default="lumped")
     modes.add_argument("--format", choices=("table", "csv", "json"), default="table")
     modes.add_argument(
         "--band-hz",

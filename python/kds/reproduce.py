@@ -18,7 +18,7 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
-from kds import ride, road, scenarios
+from kds import modal, ride, road, scenarios
 from kds.parameters import PARAMETERS
 from kds.plots import modal as modal_plots
 from kds.plots import ride as ride_plots
@@ -148,9 +148,9 @@ def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     body = {}
     for name, vehicle in vehicles.items():
         tag = NAMES[name]
-        eig = vehicle.modes("eig", band_hz=30.0)
-        det = vehicle.modes("det", band_hz=(0.0, 30.0))
-        paper = vehicle.modes("paper", band_hz=(0.0, 30.0))
+        eig = vehicle.modes("eig", band_hz=modal.BAND_HZ)
+        det = vehicle.modes("det", band_hz=modal.BAND_HZ)
+        paper = vehicle.modes("paper", band_hz=modal.BAND_HZ, threads=options.jobs)
         pairs = [m.eigenvalue for m in eig if m.oscillatory]
         found = [m.eigenvalue for m in det if m.oscillatory]
         mismatch = max(
@@ -199,9 +199,11 @@ def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
         section.intro += " Body modes — " + "; ".join(sentences) + "."
     if "kds" in vehicles:
         vkds = vehicles["kds"]
-        det = vkds.modes("det", band_hz=(0.0, 30.0))
+        det = vkds.modes("det", band_hz=modal.BAND_HZ)
         n = 60 if options.quick else 160
-        fig = modal_plots.landscape(vkds, band_hz=30.0, n=n, result=det)
+        fig = modal_plots.landscape(
+            vkds, band_hz=modal.BAND_HZ[1], n=n, result=det, threads=options.jobs
+        )
         lam = np.array([m.eigenvalue for m in det if m.oscillatory])
         section.figures.append(
             Figure(

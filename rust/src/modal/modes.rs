@@ -12,7 +12,10 @@ use std::f64::consts::PI;
 
 /// The coordinates of a mode shape (m, rad, rad, m, m, m, m): the first seven of the model's
 /// mechanical coordinates.
-pub const SHAPE_DOFS: [&str; 7] = ["z_s", "theta", "phi", "z_A", "z_B", "z_C", "z_D"];
+pub const SHAPE_DOFS: [&str; 7] = {
+    let q = crate::model::Q_NAMES;
+    [q[0], q[1], q[2], q[3], q[4], q[5], q[6]]
+};
 /// The same coordinates as the paper's Table 1 prints them.
 pub const SHAPE_SYMBOLS: [&str; 7] = ["z_s", "θ", "φ", "z_A", "z_B", "z_C", "z_D"];
 

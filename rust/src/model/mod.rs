@@ -37,7 +37,8 @@ pub const N_CHAMBERS: usize = 4;
 /// The largest state (VKDS), for stack buffers.
 pub const MAX_STATES: usize = 32;
 
-const Q_NAMES: [&str; 11] = [
+/// Names of the mechanical coordinates q, in state order.
+pub const Q_NAMES: [&str; 11] = [
     "z_s", "theta", "phi", "z_A", "z_B", "z_C", "z_D", "beta_A", "beta_B", "beta_C", "beta_D",
 ];
 const H_NAMES: [&str; N_HYDRAULIC] = [
