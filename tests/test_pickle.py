@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 import kds
-from kds import _core
+from kds import _core, modal, road, scenarios
 from kds.parameters import PARAMETERS, used_parameters
+from kds.simulation import SimResult
 
 
 @pytest.fixture(scope="module")
@@ -63,3 +64,41 @@ def test_parameter_specs_pickle_to_the_same_entry(spawn_pool):
     spec = PARAMETERS["K_h_f"]
     clone = spawn_pool.submit(_echo, spec).result(timeout=120)
     assert (clone.name, clone.unit, clone.paper_value) == (spec.name, spec.unit, spec.paper_value)
+
+
+def _run(vehicle: kds.Vehicle, scenario: scenarios.Scenario) -> float:
+    return float(np.max(np.abs(vehicle.simulate(scenario, t_end=1.5)["roll"])))
+
+
+def _peak_roll(result: SimResult) -> float:
+    return float(np.max(np.abs(result["roll"])))
+
+
+def _first_frequency(result: modal.ModalResult) -> float:
+    return result.modes[0].frequency_hz
+
+
+def _ride_value(road_: _core.Road, options: _core.MonteCarloOptions) -> float:
+    model = kds.Vehicle.paper().core
+    return float(_core.ride_monte_carlo(model, road_, [1, 2], options).sum())
+
+
+@pytest.mark.parametrize("name", scenarios.MANOEUVRES)
+def test_scenarios_travel_to_a_spawned_worker_and_drive_the_same_run(spawn_pool, name):
+    scenario = getattr(scenarios, name)()
+    v = kds.Vehicle.paper()
+    assert spawn_pool.submit(_run, v, scenario).result(timeout=120) == _run(v, scenario)
+
+
+def test_results_options_modes_and_roads_travel_to_a_spawned_worker(spawn_pool):
+    v = kds.Vehicle.paper()
+    result = v.simulate(scenarios.bump(), t_end=1.0)
+    assert spawn_pool.submit(_peak_roll, result).result(timeout=120) == _peak_roll(result)
+    options = _core.SimOptions(method="adaptive", t_end=1.0, rtol=1e-5)
+    assert spawn_pool.submit(_echo, options).result(timeout=120) == options
+    modes = v.modes("det")
+    got = spawn_pool.submit(_first_frequency, modes).result(timeout=120)
+    assert got == _first_frequency(modes)
+    road_ = road.at_speed("C", 90.0)
+    mc = _core.MonteCarloOptions(dt=0.002, duration=1.0, warmup=0.5)
+    assert spawn_pool.submit(_ride_value, road_, mc).result(timeout=120) == _ride_value(road_, mc)

@@ -233,6 +233,51 @@ fn collapsed<S: System>(sys: &S, t: f64, h: f64, x_new: &[f64]) -> Option<KdsErr
     })
 }
 
+/// Hairer's DOPRI5 PI step-size controller (exponents 0.2 − 0.75·0.04 and 0.04).
+struct StepSize {
+    last_error_ratio: f64,
+}
+
+impl StepSize {
+    /// The factor for the next step after an accepted one with scaled error `err`.
+    fn after_accept(&mut self, err: f64) -> f64 {
+        let err = err.max(1e-10);
+        let factor = (0.9 * err.powf(-0.17) * self.last_error_ratio.powf(0.04)).clamp(0.2, 5.0);
+        self.last_error_ratio = err;
+        factor
+    }
+
+    /// The factor for the retry after a step rejected with scaled error `err` > 1.
+    fn after_reject(err: f64) -> f64 {
+        (0.9 * err.powf(-0.2)).clamp(0.2, 1.0)
+    }
+}
+
+/// The output times still to be recorded, in order.
+struct Samples {
+    times: Vec<f64>,
+    next: usize,
+}
+
+impl Samples {
+    /// The next output time inside the accepted step ending at `t_new`, if any.
+    fn due(&mut self, t_new: f64) -> Option<f64> {
+        let ts = *self.times.get(self.next)?;
+        (ts <= t_new * (1.0 + 1e-14)).then(|| {
+            self.next += 1;
+            ts
+        })
+    }
+}
+
+impl Stats {
+    fn accept(&mut self, h: f64) {
+        self.steps += 1;
+        self.dt_min = self.dt_min.min(h);
+        self.dt_max = self.dt_max.max(h);
+    }
+}
+
 /// Adaptive Dormand–Prince 5(4) from t = 0 to `span.t_end`; `x` holds the initial state (and
 /// zeroed work quadratures). Samples every `span.sample_dt` from the dense output.
 pub(crate) fn dopri_run<S: System>(
@@ -243,16 +288,16 @@ pub(crate) fn dopri_run<S: System>(
     ctl: &Control<'_>,
 ) -> Result<Trajectory> {
     let (n, t_end) = (sys.n(), span.t_end);
-    let samples = sample_times(t_end, span.sample_dt);
+    let times = sample_times(t_end, span.sample_dt);
     let mut rec = Recorder::new(
         sys.n_model(),
-        samples.len(),
+        times.len(),
         n > sys.n_model(),
         span.precharge,
     );
     let (mut cursor, mut out_cursor) = (input.cursor(), input.cursor());
     rec.record(sys, 0.0, &x[..], &mut out_cursor);
-    let mut next_sample = 1;
+    let mut samples = Samples { times, next: 1 };
     let mut st = Stepper::new(sys);
     let mut stats = Stats {
         dt_min: f64::INFINITY,
@@ -264,7 +309,10 @@ pub(crate) fn dopri_run<S: System>(
         .h0
         .unwrap_or_else(|| st.initial_step(x, ctl, span.sample_dt))
         .min(t_end);
-    let (mut fresh_k1, mut attempts, mut last_error_ratio) = (false, 0usize, 1e-4f64);
+    let (mut fresh_k1, mut attempts) = (false, 0usize);
+    let mut step_size = StepSize {
+        last_error_ratio: 1e-4,
+    };
     while t < t_end {
         attempts += 1;
         if attempts > ctl.max_steps {
@@ -294,34 +342,26 @@ pub(crate) fn dopri_run<S: System>(
         }
         if err > 1.0 {
             stats.rejected += 1;
-            h *= (0.9 * err.powf(-0.2)).clamp(0.2, 1.0);
+            h *= StepSize::after_reject(err);
             continue;
         }
         // Accepted: dense output coefficients, then the samples inside (t, t + h].
         st.dense_coefficients(x, h);
         let t_new = if t + h >= t_end { t_end } else { t + h };
-        while next_sample < samples.len() && samples[next_sample] <= t_new * (1.0 + 1e-14) {
-            let ts = samples[next_sample];
+        while let Some(ts) = samples.due(t_new) {
             let xs = st.interpolate(((ts - t) / h).clamp(0.0, 1.0));
             rec.record(sys, ts, &xs[..], &mut out_cursor);
-            next_sample += 1;
         }
         x[..n].copy_from_slice(&st.x_new[..n]);
         t = t_new;
-        stats.steps += 1;
-        stats.dt_min = stats.dt_min.min(h);
-        stats.dt_max = stats.dt_max.max(h);
+        stats.accept(h);
         rec.watch(sys, t, &x[..]);
         if ctl.fsal {
             st.reuse_last_stage();
         } else {
             fresh_k1 = true;
         }
-        // PI step-size controller (Hairer's DOPRI5: exponents 0.2 − 0.75·0.04 and 0.04).
-        let err = err.max(1e-10);
-        let factor = (0.9 * err.powf(-0.17) * last_error_ratio.powf(0.04)).clamp(0.2, 5.0);
-        last_error_ratio = err;
-        h *= factor;
+        h *= step_size.after_accept(err);
     }
     stats.rhs_evaluations = st.evals + rec.traj.stats.rhs_evaluations;
     rec.traj.stats = stats;
