@@ -42,14 +42,4 @@ impl KdsError {
             reason: reason.into(),
         }
     }
-
-    /// An error about parameter `name`, with its unit looked up in the catalogue.
-    pub fn invalid_parameter(name: &str, value: f64, reason: impl Into<String>) -> Self {
-        KdsError::InvalidParameter {
-            name: name.to_string(),
-            value,
-            unit: crate::params::spec(name).map_or("", |s| s.unit).to_string(),
-            reason: reason.into(),
-        }
-    }
 }

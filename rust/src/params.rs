@@ -70,7 +70,7 @@ pub enum Bound {
 
 impl Bound {
     fn check(self, name: &str, value: f64) -> Result<()> {
-        let fail = |reason: String| Err(KdsError::invalid_parameter(name, value, reason));
+        let fail = |reason: String| Err(invalid_parameter(name, value, reason));
         if !value.is_finite() {
             return fail("must be finite".into());
         }
@@ -157,7 +157,7 @@ macro_rules! parameters {
             pub fn set(&mut self, name: &str, value: f64) -> Result<()> {
                 match name {
                     $( stringify!($field) => { self.$field = value; Ok(()) } )*
-                    other => Err(KdsError::invalid_parameter(
+                    other => Err(invalid_parameter(
                         other, value, "is not a parameter of the catalogue",
                     )),
                 }
@@ -218,7 +218,7 @@ impl Params {
                 continue;
             }
             if value.is_nan() {
-                return Err(KdsError::invalid_parameter(
+                return Err(invalid_parameter(
                     spec.name,
                     value,
                     format!(
@@ -230,7 +230,7 @@ impl Params {
             spec.bound.check(spec.name, value)?;
             let (lo, hi) = spec.plausible;
             if !(lo..=hi).contains(&value) {
-                return Err(KdsError::invalid_parameter(
+                return Err(invalid_parameter(
                     spec.name,
                     value,
                     format!(
@@ -242,14 +242,14 @@ impl Params {
         }
         if suspension == Suspension::Kds {
             if self.d >= self.D {
-                return Err(KdsError::invalid_parameter(
+                return Err(invalid_parameter(
                     "d",
                     self.d,
                     format!("(rod diameter) must be < D = {:e} m", self.D),
                 ));
             }
             if self.P_0 < self.P_p {
-                return Err(KdsError::invalid_parameter(
+                return Err(invalid_parameter(
                     "P_0",
                     self.P_0,
                     format!(
@@ -260,6 +260,17 @@ impl Params {
             }
         }
         Ok(())
+    }
+}
+
+/// The error for parameter `name` (value `value`), its unit looked up in the catalogue ("" for
+/// a name that is not a parameter).
+pub fn invalid_parameter(name: &str, value: f64, reason: impl Into<String>) -> KdsError {
+    KdsError::InvalidParameter {
+        name: name.to_string(),
+        value,
+        unit: spec(name).map_or("", |s| s.unit).to_string(),
+        reason: reason.into(),
     }
 }
 

@@ -5,7 +5,7 @@
 
 use crate::error::KdsError;
 use crate::model::{Model, INPUT_NAMES};
-use crate::params::{ParamSpec, Params, Suspension, PARAMETERS};
+use crate::params::{invalid_parameter, ParamSpec, Params, Suspension, PARAMETERS};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -116,18 +116,10 @@ impl PyModel {
         for (key, value) in params.iter() {
             let name: String = key.extract()?;
             let value: f64 = value.extract().map_err(|_| {
-                to_pyerr(KdsError::invalid_parameter(
-                    &name,
-                    f64::NAN,
-                    "must be a real number",
-                ))
+                to_pyerr(invalid_parameter(&name, f64::NAN, "must be a real number"))
             })?;
             if !value.is_finite() {
-                return Err(to_pyerr(KdsError::invalid_parameter(
-                    &name,
-                    value,
-                    "must be finite",
-                )));
+                return Err(to_pyerr(invalid_parameter(&name, value, "must be finite")));
             }
             values.set(&name, value).map_err(to_pyerr)?;
         }
@@ -371,7 +363,7 @@ fn parameter_spec(name: &str) -> PyResult<PyParameterSpec> {
     crate::params::spec(name)
         .map(|spec| PyParameterSpec { spec })
         .ok_or_else(|| {
-            to_pyerr(KdsError::invalid_parameter(
+            to_pyerr(invalid_parameter(
                 name,
                 f64::NAN,
                 "is not a parameter of the catalogue",
