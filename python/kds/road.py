@@ -431,7 +431,7 @@ def _wheelbase(vehicle: VehicleLike | float) -> float:
     """a + b (m) of a vehicle, or the number itself."""
     if isinstance(vehicle, (int, float)):
         return check.positive("vehicle", vehicle, "m")
-    return float(vehicle.params["a"]) + float(vehicle.params["b"])
+    return vehicle.core.wheelbase
 
 
 def wheel_inputs(

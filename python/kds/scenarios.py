@@ -100,7 +100,7 @@ def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> _Array:
 
 def _moment_inputs(t: _Array, a_y: _Array, vehicle: VehicleLike) -> _Array:
     u = np.zeros((t.size, 5))
-    u[:, 4] = vehicle.params["m_s"] * vehicle.params["h"] * a_y
+    u[:, 4] = vehicle.core.roll_moment(np.ascontiguousarray(a_y, dtype=float))
     return u
 
 
@@ -262,7 +262,7 @@ def _bump_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Arra
     height, length = float(p["height"]), float(p["length"])
     v = float(p["speed_kmh"]) / 3.6
     t_start = float(p["t_start"])
-    delay = (vehicle.params["a"] + vehicle.params["b"]) / v
+    delay = vehicle.core.wheelbase / v
     starts = (t_start, t_start + delay)
     breaks = [x for t0 in starts for x in (t0, t0 + length / v)]
     t = _grid(t_end, float(s.data["sample_dt"]), breaks)
@@ -332,7 +332,8 @@ def _series_inputs(s: Scenario, vehicle: VehicleLike, t_end: float) -> tuple[_Ar
     u = np.zeros((t.size, 5))
     u[:, :4] = s.data["road"]
     if s.data["lateral_acceleration"] is not None:
-        u[:, 4] = vehicle.params["m_s"] * vehicle.params["h"] * s.data["lateral_acceleration"]
+        a_y = np.ascontiguousarray(s.data["lateral_acceleration"], dtype=float)
+        u[:, 4] = vehicle.core.roll_moment(a_y)
     elif s.data["roll_moment"] is not None:
         u[:, 4] = s.data["roll_moment"]
     return np.array(t, copy=True), u

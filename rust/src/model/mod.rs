@@ -274,6 +274,17 @@ impl Model {
         self.params.l_2 * (x[BETA + 2 * axle] - x[BETA + 2 * axle + 1])
     }
 
+    /// The wheelbase a + b (m): a road feature reaches the rear wheels (a + b)/v after the
+    /// front ones.
+    pub fn wheelbase(&self) -> f64 {
+        self.params.a + self.params.b
+    }
+
+    /// The roll moment M_x = m_s h a_y (N m) of a lateral acceleration a_y (m/s², MODEL.md §2).
+    pub fn roll_moment(&self, lateral_acceleration: f64) -> f64 {
+        self.params.m_s * self.params.h * lateral_acceleration
+    }
+
     /// Suspension compressions δ_i = z_i − z_bi of `q` (positions or, given q̇, rates).
     #[inline(always)]
     pub fn compressions(&self, q: &[f64]) -> [f64; 4] {

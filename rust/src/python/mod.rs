@@ -170,6 +170,26 @@ impl PyModel {
         INPUT_NAMES.to_vec()
     }
 
+    /// The wheelbase a + b (m).
+    #[getter]
+    fn wheelbase(&self) -> f64 {
+        self.inner.wheelbase()
+    }
+
+    /// The roll moment M_x = m_s h a_y (N m) of lateral accelerations `a_y` (m/s²).
+    fn roll_moment<'py>(
+        &self,
+        py: Python<'py>,
+        a_y: PyReadonlyArray1<'py, f64>,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let out: Vec<f64> = a_y
+            .as_array()
+            .iter()
+            .map(|&a| self.inner.roll_moment(a))
+            .collect();
+        PyArray1::from_vec(py, out)
+    }
+
     fn equilibrium<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_vec(py, self.inner.equilibrium())
     }
