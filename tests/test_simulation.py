@@ -400,3 +400,17 @@ def test_constants_come_from_the_core(vkds, vcs):
     assert r.channels == core.channel_names("conventional")
     assert r.trajectory.channel_names == r.channels
     assert set(core.channel_names("conventional")) < set(core.channel_names("kds"))
+
+
+def test_a_trajectory_rebuilt_from_inconsistent_parts_is_refused(vkds):
+    r = vkds.simulate(scenarios.fishhook(duration=0.2), energy=True)
+    model, parts = r.trajectory.__reduce__()[1][0], list(r.trajectory.__reduce__()[1][1:])
+    states = parts[1]
+    parts[1] = states[:-1]  # one sample short
+    with pytest.raises(kds.InvalidInputError, match="states"):
+        kds._core.Trajectory(model, *parts)
+    parts[1] = states
+    stored, w_in, w_diss, w_comp = parts[5]
+    parts[5] = (stored[:-1], w_in, w_diss, w_comp)
+    with pytest.raises(kds.InvalidInputError, match="energy"):
+        kds._core.Trajectory(model, *parts)

@@ -303,12 +303,27 @@ impl PyTrajectory {
             }
         }
         let energy = match energy {
-            Some((s, wi, wd, wc)) => Some(EnergyTrack {
-                stored: owned_1d(&s, "energy stored")?,
-                work_input: owned_1d(&wi, "work_input")?,
-                work_dissipated: owned_1d(&wd, "work_dissipated")?,
-                work_compressibility: owned_1d(&wc, "work_compressibility")?,
-            }),
+            Some((s, wi, wd, wc)) => {
+                let track = EnergyTrack {
+                    stored: owned_1d(&s, "energy stored")?,
+                    work_input: owned_1d(&wi, "work_input")?,
+                    work_dissipated: owned_1d(&wd, "work_dissipated")?,
+                    work_compressibility: owned_1d(&wc, "work_compressibility")?,
+                };
+                let lengths = [
+                    track.stored.len(),
+                    track.work_input.len(),
+                    track.work_dissipated.len(),
+                    track.work_compressibility.len(),
+                ];
+                if lengths.iter().any(|&n| n != t.len()) {
+                    return Err(to_pyerr(KdsError::invalid_input(
+                        "energy",
+                        format!("needs {} samples per series, got {lengths:?}", t.len()),
+                    )));
+                }
+                Some(track)
+            }
             None => None,
         };
         let inner = Trajectory {
