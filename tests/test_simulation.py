@@ -414,3 +414,62 @@ def test_a_trajectory_rebuilt_from_inconsistent_parts_is_refused(vkds):
     parts[5] = (stored[:-1], w_in, w_diss, w_comp)
     with pytest.raises(kds.InvalidInputError, match="energy"):
         kds._core.Trajectory(model, *parts)
+
+
+def _pulse(rng: np.random.Generator) -> scenarios.Scenario:
+    """A short road pulse under one wheel at a random time: narrower than any step the
+    adaptive method would take from rest."""
+    start, width = rng.uniform(0.2, 1.5), rng.uniform(0.005, 0.05)
+    wheel = "ABCD"[int(rng.integers(4))]
+    height = rng.uniform(0.01, 0.05)
+    t = [0.0, start, start + width / 2, start + width, 2.0]
+    return scenarios.from_series(t, road={wheel: [0.0, 0.0, height, 0.0, 0.0]})
+
+
+_ADAPTIVE_CASES = {
+    "fishhook": scenarios.fishhook(),
+    "slalom": scenarios.slalom(),
+    "warp": scenarios.warp(duration=3.0),
+    "bump": scenarios.bump(side="left"),
+    "bump at 72 km/h": scenarios.bump(speed_kmh=72.0, duration=3.0),
+    "5 Hz slalom from 2 s": scenarios.slalom(frequency=5.0, t_start=2.0, duration=4.0),
+    **{f"pulse {k}": _pulse(np.random.default_rng(k)) for k in range(3)},
+}
+
+
+@pytest.mark.parametrize("suspension", ["conventional", "kds"])
+@pytest.mark.parametrize("case", list(_ADAPTIVE_CASES))
+def test_adaptive_steps_see_the_input_and_give_the_rk4_answer(suspension, case):
+    """From rest the error estimate is zero: unchecked, the step grew over pulses and kinks
+    and returned no response at all (a 57 mm bump deflection came out as 0)."""
+    v = kds.Vehicle.paper(suspension)
+    scenario = _ADAPTIVE_CASES[case]
+    adaptive = v.simulate(scenario, method="adaptive")
+    fixed = v.simulate(scenario, method="rk4", dt=1e-5)  # the reference, 10× finer than default
+    deflections = [f"deflection_{s}" for s in "ABCD"]
+    scale = {
+        "deflection": max(np.max(np.abs(fixed[c])) for c in deflections),
+        "roll": np.max(np.abs(fixed["roll"])),
+        "bounce": np.max(np.abs(fixed["bounce"])),
+    }
+    assert scale["deflection"] > 1e-4  # the input moved the wheels
+    for channel in (*deflections, "roll", "bounce"):
+        # Sample by sample, to 1e-4 of the response's size (it agrees to ~1e-7 where the
+        # step sees the input; a step that jumps a pulse misses it by 100 %).
+        atol = 1e-4 * scale[channel.split("_")[0]] + 1e-12
+        np.testing.assert_allclose(adaptive[channel], fixed[channel], atol=atol, err_msg=channel)
+
+
+def test_max_step_bounds_the_adaptive_step_and_is_validated(vcs):
+    free = vcs.simulate(scenarios.fishhook(), method="adaptive")
+    bounded = vcs.simulate(scenarios.fishhook(), method="adaptive", max_step=2e-3)
+    assert free.stats["dt_max"] > 2e-3 >= bounded.stats["dt_max"]
+    np.testing.assert_allclose(bounded["roll"], free["roll"], atol=1e-6 * np.ptp(free["roll"]))
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(kds.InvalidInputError) as info:
+            vcs.simulate(scenarios.fishhook(), method="adaptive", max_step=bad)
+        assert info.value.what == "max_step"
+    import pickle
+
+    options = kds._core.SimOptions(method="adaptive", max_step=1e-3)
+    assert pickle.loads(pickle.dumps(options)).max_step == 1e-3

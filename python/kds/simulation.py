@@ -9,7 +9,8 @@ The integration runs in the Rust core (``kds._core``), the GIL released:
   :class:`~kds.errors.IntegrationError`. The paper VKDS allows about 2.6e-4 s (1.70 kHz
   hydraulic/bar modes).
 - ``method="adaptive"``: Dormand–Prince 5(4), local error ≤ ``atol + rtol |x|`` per state,
-  output from its 4th-order dense interpolant.
+  output from its 4th-order dense interpolant. No step crosses a sample of the input series
+  (nor ``max_step``, when given), so the input's pulses and kinks are always seen.
 - ``method="exact"``: exact discretization of the linear model (``dynamics="linear"`` only),
   first-order hold of the inputs sampled every ``dt`` (exact for the input interpolant when its
   break points lie on that grid).
@@ -290,6 +291,7 @@ def _options(
     max_steps: int,
     energy: bool,
     x0: npt.ArrayLike | None = None,
+    max_step: float | None = None,
 ) -> _core.SimOptions:
     return _core.SimOptions(
         method=method,
@@ -302,6 +304,7 @@ def _options(
         max_steps=integer("max_steps", max_steps, 1),
         energy=bool(energy),
         x0=None if x0 is None else [float(v) for v in np.asarray(x0, dtype=float).ravel()],
+        max_step=None if max_step is None else positive("max_step", max_step, "s"),
     )
 
 
@@ -325,6 +328,7 @@ def simulate(
     x0: npt.ArrayLike | None = None,
     energy: bool = False,
     max_steps: int = MAX_STEPS,
+    max_step: float | None = None,
 ) -> SimResult:
     """Simulate ``vehicle`` under ``scenario`` from static equilibrium (or ``x0``) at t = 0.
 
@@ -353,6 +357,10 @@ def simulate(
         Integrate the power balance along the run (nonlinear only): adds the energy channels.
     max_steps : int
         Cap on steps (fixed-step runs needing more are refused up front).
+    max_step : float, optional
+        Largest step of ``adaptive`` (s). Without it the step is still bounded by the input:
+        no step crosses a sample of the scenario's input series, so a pulse or a kink is never
+        jumped over, even from rest where the error estimate is zero.
 
     Returns
     -------
@@ -367,7 +375,9 @@ def simulate(
         Bad options or inputs.
     """
     end, step, sample = _resolve(vehicle, scenario, t_end, dt, method, dynamics, sample_dt)
-    options = _options(method, dynamics, end, step, sample, rtol, atol, max_steps, energy, x0)
+    options = _options(
+        method, dynamics, end, step, sample, rtol, atol, max_steps, energy, x0, max_step
+    )
     times, values = scenario.inputs(vehicle, end)
     trajectory = _core.simulate_one(vehicle.core, times, values, options)
     return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory))
@@ -385,6 +395,7 @@ def simulate_batch(
     atol: float | npt.ArrayLike | None = None,
     energy: bool = False,
     max_steps: int = MAX_STEPS,
+    max_step: float | None = None,
     threads: int | None = None,
 ) -> list[SimResult]:
     """Simulate many (vehicle, scenario) pairs in parallel in the Rust core, the GIL released.
@@ -417,7 +428,9 @@ def simulate_batch(
         raise InvalidInputError.of("simulate_batch", "the jobs need one common sample_dt")
     steps = [r[1] for r in resolved if r[1] is not None]
     step = positive("dt", dt, "s") if dt is not None else (min(steps) if steps else None)
-    options = _options(method, dynamics, None, step, sample, rtol, atol, max_steps, energy)
+    options = _options(
+        method, dynamics, None, step, sample, rtol, atol, max_steps, energy, max_step=max_step
+    )
     jobs = []
     for (vehicle, scenario), (end, _, _) in zip(pairs, resolved):
         times, values = scenario.inputs(vehicle, end)

@@ -122,6 +122,13 @@ impl InputSignal {
         c.rate()
     }
 
+    /// The first sample time strictly after `t` (None past the last one). An integrator that
+    /// never steps across it sees every kink and pulse of the interpolant.
+    pub fn next_sample_after(&self, t: f64) -> Option<f64> {
+        let k = self.times.partition_point(|&s| s <= t);
+        self.times.get(k).copied()
+    }
+
     pub fn cursor(&self) -> Cursor<'_> {
         Cursor {
             signal: self,
@@ -220,6 +227,15 @@ mod tests {
         v[7] = f64::NAN;
         let err = InputSignal::new(vec![0.0, 1.0], v).unwrap_err();
         assert!(err.to_string().contains("z_gC"), "{err}");
+    }
+
+    #[test]
+    fn next_sample_after_is_strictly_later() {
+        let s = ramp();
+        let times = s.times.clone();
+        assert_eq!(s.next_sample_after(times[0] - 1.0), Some(times[0]));
+        assert_eq!(s.next_sample_after(times[0]), Some(times[1]));
+        assert_eq!(s.next_sample_after(*times.last().unwrap()), None);
     }
 
     #[test]

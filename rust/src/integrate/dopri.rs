@@ -14,6 +14,8 @@ pub(crate) struct Control<'a> {
     pub rtol: f64,
     pub atol: &'a [f64],
     pub h0: Option<f64>,
+    /// The largest step (s); infinite when only the input's samples bound it.
+    pub max_step: f64,
     pub max_steps: usize,
     /// Reuse the last stage as the next first one (not when the work quadratures need the
     /// road velocity's right-hand value at a sample time).
@@ -328,6 +330,14 @@ pub(crate) fn dopri_run<S: System>(
         if t + h > t_end || t + 1.01 * h > t_end {
             h = t_end - t;
         }
+        h = h.min(ctl.max_step);
+        // Never step across a sample of the input: from rest the error estimate is zero and
+        // the step would grow over a pulse or a kink it never saw (a silent zero response).
+        let proposal = h;
+        let stop = input.next_sample_after(t).filter(|&b| b < t + h);
+        if let Some(b) = stop {
+            h = b - t;
+        }
         if fresh_k1 {
             st.first_stage(x, t, &mut cursor);
             fresh_k1 = false;
@@ -361,7 +371,13 @@ pub(crate) fn dopri_run<S: System>(
         } else {
             fresh_k1 = true;
         }
-        h *= step_size.after_accept(err);
+        let grown = h * step_size.after_accept(err);
+        // A step cut short at an input sample does not shrink the next one.
+        h = if stop.is_some() {
+            grown.max(proposal)
+        } else {
+            grown
+        };
     }
     stats.rhs_evaluations = st.evals + rec.traj.stats.rhs_evaluations;
     rec.traj.stats = stats;

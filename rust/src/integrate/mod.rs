@@ -124,6 +124,9 @@ pub struct SimOptions {
     /// Absolute tolerance per state (empty: [`default_atol`]).
     pub atol: Vec<f64>,
     pub max_steps: usize,
+    /// Largest step of the adaptive method (None: no bound but the input's own samples, which
+    /// no step crosses).
+    pub max_step: Option<f64>,
     /// Integrate the power balance along the run (nonlinear model only).
     pub track_energy: bool,
     /// Initial state (None: static equilibrium).
@@ -141,6 +144,7 @@ impl SimOptions {
             rtol: DEFAULT_RTOL,
             atol: Vec::new(),
             max_steps: DEFAULT_MAX_STEPS,
+            max_step: None,
             track_energy: false,
             x0: None,
         }
@@ -152,6 +156,9 @@ impl SimOptions {
         positive(self.sample_dt, "sample_dt")?;
         if let Some(dt) = self.dt {
             positive(dt, "dt")?;
+        }
+        if let Some(h) = self.max_step {
+            positive(h, "max_step")?;
         }
         if !(self.rtol.is_finite() && self.rtol > 0.0) {
             return Err(KdsError::invalid_input(
@@ -378,6 +385,7 @@ fn march<S: System>(
         rtol: opts.rtol,
         atol: &atol,
         h0: opts.dt,
+        max_step: opts.max_step.unwrap_or(f64::INFINITY),
         max_steps: opts.max_steps,
         fsal: !opts.track_energy,
     };

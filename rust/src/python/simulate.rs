@@ -65,6 +65,7 @@ type OptionArgs = (
     usize,
     bool,
     Option<Vec<f64>>,
+    Option<f64>,
 );
 
 #[pymethods]
@@ -72,10 +73,10 @@ impl PySimOptions {
     #[new]
     #[pyo3(signature = (method = "rk4", dynamics = "nonlinear", t_end = None, dt = None,
         sample_dt = DEFAULT_SAMPLE_DT, rtol = DEFAULT_RTOL, atol = None,
-        max_steps = DEFAULT_MAX_STEPS, energy = false, x0 = None))]
+        max_steps = DEFAULT_MAX_STEPS, energy = false, x0 = None, max_step = None))]
     #[expect(
         clippy::too_many_arguments,
-        reason = "the Python keyword constructor of ten options"
+        reason = "the Python keyword constructor of eleven options"
     )]
     fn new(
         method: &str,
@@ -88,6 +89,7 @@ impl PySimOptions {
         max_steps: usize,
         energy: bool,
         x0: Option<Vec<f64>>,
+        max_step: Option<f64>,
     ) -> PyResult<Self> {
         let method = Method::parse(method).map_err(to_pyerr)?;
         let dynamics = Dynamics::parse(dynamics).map_err(to_pyerr)?;
@@ -99,6 +101,7 @@ impl PySimOptions {
         inner.max_steps = max_steps;
         inner.track_energy = energy;
         inner.x0 = x0;
+        inner.max_step = max_step;
         inner.validate().map_err(to_pyerr)?;
         Ok(PySimOptions { inner, t_end })
     }
@@ -140,6 +143,11 @@ impl PySimOptions {
     fn energy(&self) -> bool {
         self.inner.track_energy
     }
+    /// Largest adaptive step (s), or None: only the input's samples bound it.
+    #[getter]
+    fn max_step(&self) -> Option<f64> {
+        self.inner.max_step
+    }
     #[getter]
     fn x0<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray1<f64>>> {
         self.inner.x0.as_ref().map(|x| PyArray1::from_slice(py, x))
@@ -158,6 +166,7 @@ impl PySimOptions {
             o.max_steps,
             o.track_energy,
             o.x0.clone(),
+            o.max_step,
         );
         (slf.get_type().into_any(), args)
     }
