@@ -473,3 +473,11 @@ def test_max_step_bounds_the_adaptive_step_and_is_validated(vcs):
 
     options = kds._core.SimOptions(method="adaptive", max_step=1e-3)
     assert pickle.loads(pickle.dumps(options)).max_step == 1e-3
+
+
+def test_every_builtin_scenario_has_a_constructor_and_an_input_builder(vkds):
+    for name in scenarios.MANOEUVRES:
+        scenario = getattr(scenarios, name)()
+        assert scenario.name == name
+        t, u = scenario.inputs(vkds)
+        assert u.shape == (t.size, 5)

@@ -24,6 +24,7 @@ __all__ = [
     "integer",
     "nonnegative",
     "positive",
+    "real",
     "seed",
     "seeds",
     "threads",
@@ -42,13 +43,24 @@ def _with_unit(unit: str) -> str:
     return f" {unit}" if unit and unit != "1" else ""
 
 
-def _real(what: str, value: Any, unit: str) -> float:
+def real(value: Any) -> float:
+    """``value`` as a float if it is a real number (not a bool, not a string) within float
+    range; else ``ValueError`` whose message is the reason, for the caller to raise as its own
+    error class (parameters and arguments are reported differently)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise InvalidInputError.of(what, f"must be a real number{_with_unit(unit)}, got {value!r}")
+        raise ValueError(f"must be a real number, got {value!r}")
     try:
         return float(value)
     except OverflowError:
-        raise InvalidInputError.of(what, f"is too large for a float, got {value!r}") from None
+        raise ValueError(f"is too large for a float, got {value!r}") from None
+
+
+def _real(what: str, value: Any, unit: str) -> float:
+    try:
+        return real(value)
+    except ValueError as exc:
+        in_unit = f" (in {unit})" if _with_unit(unit) else ""
+        raise InvalidInputError.of(what, f"{exc}{in_unit}") from None
 
 
 def finite(what: str, value: Any, unit: str = "") -> float:

@@ -17,10 +17,7 @@ from __future__ import annotations
 
 import math
 
-from kds._core import parameter_specs
-
-#: The SI unit of each parameter, for messages.
-_UNITS = {spec.name: spec.unit for spec in parameter_specs()}
+from kds.parameters import PARAMETERS
 
 __all__ = [
     "KdsError",
@@ -59,7 +56,7 @@ class InvalidParameterError(KdsError, ValueError):
     def of(cls, name: str, reason: str, value: float = math.nan) -> InvalidParameterError:
         """The error for parameter (or key) ``name``: ``"<name> <reason>, got <value> <unit>"``
         (the value part only when ``value`` is a number), the unit from the catalogue."""
-        unit = _UNITS.get(name, "")
+        unit = PARAMETERS[name].unit if name in PARAMETERS else ""
         shown = ""
         if not math.isnan(value):
             shown = f", got {value:g}" + (f" {unit}" if unit not in ("", "1") else "")

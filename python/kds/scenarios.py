@@ -472,4 +472,3 @@ _LATERAL: dict[str, Callable[[Scenario, _Array], _Array]] = {
     "slalom": _slalom_lateral,
     "series": _series_lateral,
 }
-assert set(MANOEUVRES) <= set(_BUILDERS), "every built-in scenario has an input builder"

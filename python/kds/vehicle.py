@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kds import _core
-from kds._validation import vector
+from kds._validation import real, vector
 from kds.errors import InvalidInputError, InvalidParameterError
 from kds.linear import LinearModel
 from kds.modal import ModalResult, modes
@@ -334,14 +334,12 @@ def _rebuild(suspension: str, params: dict[str, float]) -> Vehicle:
 
 
 def _parameter_value(name: str, value: Any) -> float:
-    """A parameter's value as a float: a real number (not a bool, not a string), within float
-    range. Range and finiteness are the core's to check (it knows the bounds)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidParameterError.of(name, f"must be a real number, got {value!r}")
+    """A parameter's value as a float. Range and finiteness are the core's to check (it knows
+    the bounds)."""
     try:
-        return float(value)
-    except OverflowError:
-        raise InvalidParameterError.of(name, f"is too large for a float: {value!r}") from None
+        return real(value)
+    except ValueError as exc:
+        raise InvalidParameterError.of(name, str(exc)) from None
 
 
 def _toml_float(x: float) -> str:
