@@ -16,7 +16,9 @@ from kds.errors import (
     InvalidInputError,
     InvalidParameterError,
     KdsError,
+    MemoryLimitError,
 )
+from kds.limits import memory_limit, set_memory_limit
 from kds.parameters import PARAMETERS
 from kds.simulation import SimResult
 from kds.vehicle import SUSPENSIONS, LinearModel, Vehicle
@@ -30,9 +32,12 @@ __all__ = [
     "KdsError",
     "InvalidParameterError",
     "InvalidInputError",
+    "MemoryLimitError",
     "IntegrationError",
     "ConvergenceError",
     "scenarios",
     "simulation",
     "SimResult",
+    "memory_limit",
+    "set_memory_limit",
 ]

@@ -9,6 +9,7 @@ import numpy.typing as npt
 # Every name the extension exports (PyO3 builds the runtime __all__ from them).
 __all__ = [
     "DEFAULT_MAX_STEPS",
+    "DEFAULT_MEMORY_LIMIT",
     "DEFAULT_RTOL",
     "DEFAULT_SAMPLE_DT",
     "DYNAMICS",
@@ -59,8 +60,10 @@ __all__ = [
     "modal_log_abs_det",
     "modal_lumped_poles",
     "modal_search",
+    "memory_limit",
     "parameter_spec",
     "parameter_specs",
+    "reserve",
     "ride_monte_carlo",
     "ride_output_psd",
     "ride_slowest_decay_time",
@@ -68,6 +71,7 @@ __all__ = [
     "rk4_limit",
     "road_default_components",
     "road_tracks",
+    "set_memory_limit",
     "simulate_batch",
     "simulate_one",
     "weighting_response",
@@ -135,6 +139,12 @@ class ParameterSpec:
 
 def parameter_specs() -> list[ParameterSpec]: ...
 def parameter_spec(name: str) -> ParameterSpec: ...
+
+DEFAULT_MEMORY_LIMIT: int
+
+def memory_limit() -> int: ...
+def set_memory_limit(limit: int | str | None) -> None: ...
+def reserve(what: str, count: float, bytes_each: int) -> int: ...
 
 # ---- modal analysis (rust/src/python/modal.rs) ------------------------------------------------
 

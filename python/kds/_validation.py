@@ -125,6 +125,15 @@ def seeds(values: Iterable[Any], what: str = "seeds") -> list[int]:
     return out
 
 
+def reserve(what: str, count: float, bytes_each: int = 8) -> int:
+    """Check, before allocating, that ``count`` items of ``bytes_each`` bytes fit the memory
+    limit of one request (``kds.memory_limit()``); the count rounded up, else a
+    ``MemoryLimitError`` that says how big the request would have been."""
+    from kds import _core
+
+    return _core.reserve(what, float(count), bytes_each)
+
+
 def threads(value: Any) -> int | None:
     """A thread count for the core's per-call pool: None (all cores, or ``RAYON_NUM_THREADS``)
     or an integer in [1, 1024]."""

@@ -6,6 +6,7 @@ attributes, so a caller can catch by kind and still read the culprit::
     KdsError
     ├── InvalidParameterError (also ValueError)  .name .value .unit .reason
     ├── InvalidInputError     (also ValueError)  .what .reason
+    │   └── MemoryLimitError  (also MemoryError) .what .reason .bytes .limit
     ├── IntegrationError      (also RuntimeError) .t .dt .reason
     └── ConvergenceError      (also RuntimeError) .region .reason
 
@@ -23,6 +24,7 @@ __all__ = [
     "KdsError",
     "InvalidParameterError",
     "InvalidInputError",
+    "MemoryLimitError",
     "IntegrationError",
     "ConvergenceError",
 ]
@@ -85,6 +87,27 @@ class InvalidInputError(KdsError, ValueError):
         err = cls(f"{what}: {reason}")
         err.what, err.reason = what, reason
         return err
+
+
+class MemoryLimitError(InvalidInputError, MemoryError):
+    """A request would need more memory than the limit of one request (``kds.memory_limit()``,
+    4 GiB unless ``KDS_MEMORY_LIMIT`` or ``kds.set_memory_limit`` says otherwise); refused
+    before anything is allocated.
+
+    Attributes
+    ----------
+    what : str
+        The request (e.g. ``"trajectory samples"``, ``"road points"``).
+    reason : str
+        The whole message, with the size it would have taken.
+    bytes : float
+        The estimated size in bytes (a float: it may exceed any integer).
+    limit : int
+        The limit in force, in bytes.
+    """
+
+    bytes: float = math.nan
+    limit: int = 0
 
 
 class IntegrationError(KdsError, RuntimeError):

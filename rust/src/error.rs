@@ -23,6 +23,22 @@ pub enum KdsError {
     /// An iterative search (root finding, contour count) did not converge or certify.
     #[error("{region}: {reason}")]
     Convergence { region: String, reason: String },
+    /// A request would need more memory than the limit of [`crate::limits`]; `bytes` is the
+    /// estimate (a float: it may exceed any integer), `limit` the limit in force.
+    #[error(
+        "{what}: the request needs {} ({bytes:.3e} bytes), above the memory limit of {} \
+         (set KDS_MEMORY_LIMIT or kds.set_memory_limit to change it)",
+        crate::limits::human_bytes(*bytes),
+        crate::limits::human_bytes(*limit as f64)
+    )]
+    TooLarge {
+        what: String,
+        bytes: f64,
+        limit: u64,
+    },
+    /// The caller cancelled the call (Ctrl-C) through its [`crate::interrupt`] token.
+    #[error("interrupted")]
+    Interrupted,
 }
 
 pub type Result<T> = std::result::Result<T, KdsError>;

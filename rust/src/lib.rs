@@ -3,6 +3,8 @@
 
 pub mod error;
 pub mod integrate;
+pub mod interrupt;
+pub mod limits;
 pub mod linear;
 pub mod modal;
 pub mod model;

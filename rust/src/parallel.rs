@@ -32,12 +32,15 @@ pub fn thread_count(threads: Option<usize>) -> Result<usize> {
 }
 
 /// Run `work` inside a fresh rayon pool of `threads` threads (None: [`default_threads`]); every
-/// `par_iter` inside uses that pool. The pool's threads end when the call returns.
+/// `par_iter` inside uses that pool. The pool's threads end when the call returns, and work
+/// under the caller's interrupt token ([`crate::interrupt`]).
 pub fn in_pool<R: Send>(threads: Option<usize>, work: impl FnOnce() -> R + Send) -> Result<R> {
     let n = thread_count(threads)?;
+    let token = crate::interrupt::current();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .thread_name(|i| format!("kds-{i}"))
+        .start_handler(move |_| crate::interrupt::adopt(token.clone()))
         .build()
         .map_err(|e| {
             KdsError::invalid_input("threads", format!("cannot start {n} threads: {e}"))

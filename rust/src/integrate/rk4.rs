@@ -29,6 +29,9 @@ pub(crate) fn rk4_run<S: System>(
     let (mut k1, mut k2, mut k3, mut k4, mut stage) =
         ([0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF], [0.0; BUF]);
     for step in 0..steps {
+        if step % crate::interrupt::CHECK_EVERY == 0 {
+            crate::interrupt::check()?;
+        }
         let t = step as f64 * dt;
         let (tm, t1) = (t + 0.5 * dt, (step + 1) as f64 * dt);
         cursor.seek(t);

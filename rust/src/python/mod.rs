@@ -64,12 +64,92 @@ fn build_exception(py: Python<'_>, err: &KdsError) -> PyResult<PyErr> {
             "ConvergenceError",
             vec![attr(py, "region", region)?, attr(py, "reason", reason)?],
         ),
+        KdsError::TooLarge { what, bytes, limit } => (
+            "MemoryLimitError",
+            vec![
+                attr(py, "what", what)?,
+                attr(py, "reason", err.to_string())?,
+                attr(py, "bytes", *bytes)?,
+                attr(py, "limit", *limit)?,
+            ],
+        ),
+        // Only reached when the work stopped without the binding having seen the signal.
+        KdsError::Interrupted => {
+            return Ok(pyo3::exceptions::PyKeyboardInterrupt::new_err(
+                "kds: the call was interrupted",
+            ))
+        }
     };
     let instance = errors.getattr(class)?.call1((err.to_string(),))?;
     for (key, value) in attrs {
         instance.setattr(key, value)?;
     }
     Ok(PyErr::from_value(instance))
+}
+
+/// How often the calling thread looks for signals while a long call runs.
+const SIGNAL_POLL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// The stack of the thread a call runs on: as large as a main thread's, so that moving work off
+/// the calling thread changes nothing for it.
+const CALL_STACK_BYTES: usize = 8 << 20;
+
+/// Run `work` with the GIL released, on a thread of its own, while the calling thread looks for
+/// signals every [`SIGNAL_POLL`]. On Ctrl-C (or any signal whose Python handler raises) the
+/// work's interrupt token is set, the work stops at its next [`crate::interrupt::check`], and
+/// the handler's exception (`KeyboardInterrupt`) is raised: a long call answers Ctrl-C within a
+/// fraction of a second instead of when it finishes. Costs a thread start (~20 µs), so calls
+/// that always take under a millisecond should not use it.
+pub(crate) fn interruptible<R: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> Result<R, KdsError> + Send,
+) -> PyResult<R> {
+    use crate::interrupt::{with_token, Token};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::mpsc::{sync_channel, RecvTimeoutError};
+    let token: Token = std::sync::Arc::new(AtomicBool::new(false));
+    let (outcome, signal) = py.detach(|| {
+        std::thread::scope(|scope| {
+            let (sender, receiver) = sync_channel(1);
+            let worker_token = token.clone();
+            let spawned = std::thread::Builder::new()
+                .name("kds-call".into())
+                .stack_size(CALL_STACK_BYTES)
+                .spawn_scoped(scope, move || {
+                    // The receiver outlives the worker inside the scope, so send cannot fail.
+                    let _ = sender.send(with_token(worker_token, work));
+                });
+            let worker = match spawned {
+                Ok(worker) => worker,
+                Err(e) => {
+                    let reason = format!("cannot start a thread for the call: {e}");
+                    return (Err(KdsError::invalid_input("threads", reason)), None);
+                }
+            };
+            let mut signal: Option<PyErr> = None;
+            loop {
+                match receiver.recv_timeout(SIGNAL_POLL) {
+                    Ok(outcome) => return (outcome, signal),
+                    Err(RecvTimeoutError::Timeout) => {
+                        if signal.is_none() {
+                            if let Err(raised) = Python::attach(|py| py.check_signals()) {
+                                token.store(true, Ordering::Relaxed);
+                                signal = Some(raised);
+                            }
+                        }
+                    }
+                    Err(RecvTimeoutError::Disconnected) => match worker.join() {
+                        Err(panic) => std::panic::resume_unwind(panic),
+                        Ok(()) => return (Err(KdsError::Interrupted), signal),
+                    },
+                }
+            }
+        })
+    });
+    match (signal, outcome) {
+        (Some(raised), _) => Err(raised),
+        (None, outcome) => outcome.map_err(to_pyerr),
+    }
 }
 
 pub(crate) fn matrix_to_numpy<'py>(
@@ -391,9 +471,62 @@ fn parameter_spec(name: &str) -> PyResult<PyParameterSpec> {
         })
 }
 
+/// The memory limit of one request, in bytes (see `kds.set_memory_limit`).
+#[pyfunction]
+fn memory_limit() -> u64 {
+    crate::limits::memory_limit()
+}
+
+/// Set the memory limit of one request: bytes as an int, a string such as "16G", or None for
+/// the environment's `KDS_MEMORY_LIMIT` or the default.
+#[pyfunction]
+#[pyo3(signature = (limit))]
+fn set_memory_limit(limit: &Bound<'_, PyAny>) -> PyResult<()> {
+    let bytes = if limit.is_none() {
+        None
+    } else if let Ok(text) = limit.extract::<String>() {
+        let parsed = crate::limits::parse_bytes(&text).ok_or_else(|| {
+            to_pyerr(KdsError::invalid_input(
+                "memory limit",
+                format!("must be a byte count such as 4294967296, '512M' or '16G', got {text:?}"),
+            ))
+        })?;
+        Some(parsed)
+    } else if limit.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(to_pyerr(KdsError::invalid_input(
+            "memory limit",
+            "must be a byte count, got a bool",
+        )));
+    } else {
+        let parsed = limit.extract::<u64>().map_err(|_| {
+            to_pyerr(KdsError::invalid_input(
+                "memory limit",
+                format!("must be a positive integer byte count, got {limit}"),
+            ))
+        })?;
+        Some(parsed)
+    };
+    crate::limits::set_memory_limit(bytes).map_err(to_pyerr)
+}
+
+/// Check that `count` items of `bytes_each` bytes fit the memory limit; returns `count` rounded
+/// up. For Python code that allocates in proportion to a request.
+#[pyfunction]
+fn reserve(what: &str, count: f64, bytes_each: usize) -> PyResult<usize> {
+    crate::limits::reserve(what, count, bytes_each).map_err(to_pyerr)
+}
+
 #[pymodule]
 #[pyo3(name = "_core")]
 fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // Load NumPy's C API now, where a failure is an ImportError: loaded lazily, at the first
+    // array a call returns, an exception there (a Ctrl-C during the import) is a Rust panic.
+    m.py().import("numpy")?;
+    drop(PyArray1::<f64>::zeros(m.py(), 0, false));
+    m.add_function(wrap_pyfunction!(memory_limit, m)?)?;
+    m.add_function(wrap_pyfunction!(set_memory_limit, m)?)?;
+    m.add_function(wrap_pyfunction!(reserve, m)?)?;
+    m.add("DEFAULT_MEMORY_LIMIT", crate::limits::DEFAULT_MEMORY_LIMIT)?;
     m.add_class::<PyModel>()?;
     m.add_class::<PyParameterSpec>()?;
     m.add_function(wrap_pyfunction!(parameter_specs, m)?)?;

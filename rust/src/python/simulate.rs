@@ -2,7 +2,7 @@
 //! parallel batch (a rayon pool per call), the RK4 stability limit and the default step.
 //! NumPy data is copied into owned buffers before the GIL is released.
 
-use super::{to_pyerr, PyModel};
+use super::{interruptible, to_pyerr, PyModel};
 use crate::error::KdsError;
 use crate::integrate::{
     default_dt, rk4_stability_limit, simulate, simulate_many, Dynamics, EnergyTrack, Method,
@@ -534,10 +534,10 @@ fn simulate_one(
     let signal = signal_of(&times, &values)?;
     let opts = options.with_end(options.t_end.unwrap_or_else(|| signal.end()));
     let inner = &model.inner;
-    let result = py.detach(|| simulate(inner, &signal, &opts));
+    let inner = interruptible(py, || simulate(inner, &signal, &opts))?;
     Ok(PyTrajectory {
         model: model.inner.clone(),
-        inner: result.map_err(to_pyerr)?,
+        inner,
     })
 }
 
@@ -565,9 +565,7 @@ fn simulate_batch<'py>(
         let signal = signal_of(times, values)?;
         owned.push((model.inner.clone(), signal, options.with_end(*t_end)));
     }
-    let results = py
-        .detach(|| simulate_many(&owned, threads))
-        .map_err(to_pyerr)?;
+    let results = interruptible(py, || simulate_many(&owned, threads))?;
     let out = PyList::empty(py);
     for (i, (r, (model, _, _))) in results.into_iter().zip(owned).enumerate() {
         match r {
