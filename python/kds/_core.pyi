@@ -64,6 +64,7 @@ __all__ = [
     "parameter_spec",
     "parameter_specs",
     "reserve",
+    "trajectory_bytes",
     "ride_monte_carlo",
     "ride_output_psd",
     "ride_slowest_decay_time",
@@ -144,6 +145,7 @@ DEFAULT_MEMORY_LIMIT: int
 
 def memory_limit() -> int: ...
 def set_memory_limit(limit: int | str | None) -> None: ...
+def trajectory_bytes(model: Model, options: SimOptions, t_end: float | None = None) -> float: ...
 def reserve(what: str, count: float, bytes_each: int) -> int: ...
 
 # ---- modal analysis (rust/src/python/modal.rs) ------------------------------------------------

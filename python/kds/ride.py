@@ -226,6 +226,7 @@ def _seed_list(seeds: int | Iterable[int]) -> list[int]:
     """A count (seeds 0..n−1) or the seeds themselves; at least 2, for a confidence interval."""
     if isinstance(seeds, (int, np.integer)):
         count = check.integer("seeds", seeds, 2)
+        check.reserve("seeds", count, 36)  # a Python int and its list slot each
         return list(range(count))
     out = check.seeds(seeds)
     if len(out) < 2:

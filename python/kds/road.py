@@ -362,6 +362,8 @@ def iso8608(
     length = check.positive("length_m", length_m, "m")
     dx = check.positive("dx_m", dx_m, "m")
     lohi = validate_band(band)
+    # Checked as a float first: 1e12 m at 5 cm is 2e13 heights (160 TB), 1e300 / 1e-300 is inf.
+    check.reserve("road points", length / dx + 1, 8)
     n = math.floor(length / dx + 1e-9) + 1
     if n < 2:
         raise InvalidInputError.of(
@@ -475,6 +477,8 @@ def wheel_inputs(
     duration = check.positive("duration_s", duration_s, "s")
     dt = check.positive("dt_s", dt_s, "s")
     lohi = validate_band(band)
+    # Times and the four heights, and the 5 columns of as_inputs() built from them.
+    check.reserve("wheel input samples", duration / dt + 1, 8 * (1 + 4 + 5))
     n = math.floor(duration / dt + 1e-9) + 1
     if n < 2:
         raise InvalidInputError.of(
@@ -553,6 +557,8 @@ def measured_profile(
             f"profile of {x[-1] - x[0]:.3f} m is too short for {duration} s at {v:.3f} m/s "
             f"plus the wheelbase {wb:.3f} m",
         )
+    # Times, two positions, four interpolated heights and their stacked copy.
+    check.reserve("wheel input samples", duration / dt + 1, 8 * (1 + 2 + 4 + 4))
     n = math.floor(duration / dt + 1e-9) + 1
     t = np.arange(n, dtype=np.float64) * dt
     front = x[0] + wb + v * t

@@ -65,7 +65,7 @@ import numpy.typing as npt
 
 from kds import _core
 from kds._typing import VehicleLike
-from kds._validation import choice, integer, positive
+from kds._validation import choice, integer, positive, reserve
 from kds._validation import threads as check_threads
 from kds.errors import InvalidInputError
 from kds.scenarios import Scenario
@@ -228,6 +228,7 @@ class SimResult:
         import pandas as pd
 
         names = list(self._channels) if channels is None else list(channels)
+        reserve("frame cells", len(names) * self.t.size, 8)  # pandas copies every column
         data = {name: self[name] for name in names}
         return pd.DataFrame(data, index=pd.Index(self.t, name="t"))
 
@@ -308,6 +309,15 @@ def _options(
     )
 
 
+def _reserve_trajectories(
+    what: str, jobs: Iterable[tuple[VehicleLike, float]], options: _core.SimOptions
+) -> None:
+    """Refuse, before any input is built, runs whose trajectories (held at once, with their
+    NumPy copies) exceed the memory limit (``t_end=1e5`` at 1 ms samples is ~120 GB)."""
+    total = sum(_core.trajectory_bytes(v.core, options, end) for v, end in jobs)
+    reserve(what, total, 1)
+
+
 def _emit(result: SimResult) -> SimResult:
     for message in result.warnings:
         warnings.warn(message, SimulationWarning, stacklevel=3)
@@ -378,6 +388,7 @@ def simulate(
     options = _options(
         method, dynamics, end, step, sample, rtol, atol, max_steps, energy, x0, max_step
     )
+    _reserve_trajectories("trajectory samples", [(vehicle, end)], options)
     times, values = scenario.inputs(vehicle, end)
     trajectory = _core.simulate_one(vehicle.core, times, values, options)
     return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory))
@@ -431,6 +442,8 @@ def simulate_batch(
     options = _options(
         method, dynamics, None, step, sample, rtol, atol, max_steps, energy, max_step=max_step
     )
+    ends = [r[0] for r in resolved]
+    _reserve_trajectories("batch trajectories", zip([v for v, _ in pairs], ends), options)
     jobs = []
     for (vehicle, scenario), (end, _, _) in zip(pairs, resolved):
         times, values = scenario.inputs(vehicle, end)

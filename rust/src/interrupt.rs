@@ -77,6 +77,48 @@ mod tests {
         assert!(check().is_ok(), "the token must not outlive with_token");
     }
 
+    /// Run `work` under a token that is already set: a call that honours it fails at once.
+    fn under_a_set_token<R>(work: impl FnOnce() -> Result<R>) -> Result<R> {
+        with_token(Arc::new(AtomicBool::new(true)), work)
+    }
+
+    #[test]
+    fn a_set_token_stops_simulate_the_monte_carlo_and_the_landscape() {
+        use crate::integrate::{simulate, Dynamics, Method, SimOptions};
+        use crate::modal::{Landscape, Lines, ModalSystem};
+        use crate::ride::{monte_carlo_rms, MonteCarlo, RideSystem, Weighting};
+        use crate::road::{Road, SpatialPsd, BAND};
+        use crate::signal::InputSignal;
+        use crate::{Model, Params, Suspension};
+        let model = Model::new(Suspension::Kds, Params::paper()).unwrap();
+        let input = InputSignal::zero(0.0, 1.0).unwrap();
+        for method in [Method::Rk4, Method::Adaptive] {
+            let mut o = SimOptions::new(method, Dynamics::Nonlinear, 1.0, 1e-3);
+            o.dt = Some(1e-4);
+            assert_eq!(
+                under_a_set_token(|| simulate(&model, &input, &o)),
+                Err(KdsError::Interrupted),
+                "{method:?}"
+            );
+            // The same run without the token completes: the token does not stick.
+            assert!(simulate(&model, &input, &o).is_ok());
+        }
+        let sys = RideSystem::new(&model, None).unwrap();
+        let road = Road::new(SpatialPsd::iso('C').unwrap(), BAND, 20.0, None).unwrap();
+        let opts = MonteCarlo::new(0.002, 1.0, 0.5).unwrap();
+        let mc = || monte_carlo_rms(&sys, &road, Weighting::Wk, &opts, &[1, 2, 3], Some(2));
+        assert_eq!(under_a_set_token(mc), Err(KdsError::Interrupted));
+        let modal = ModalSystem::new(&model, Lines::Lumped);
+        let land = || {
+            crate::parallel::in_pool(Some(2), || Landscape::log_abs_det(&modal, 30.0, 64))?
+        };
+        assert!(matches!(
+            under_a_set_token(land),
+            Err(KdsError::Interrupted)
+        ));
+        assert_eq!(land().unwrap().values.len(), 64 * 64);
+    }
+
     #[test]
     fn pool_threads_inherit_the_token() {
         use rayon::prelude::*;

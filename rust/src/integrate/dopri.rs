@@ -316,6 +316,9 @@ pub(crate) fn dopri_run<S: System>(
         last_error_ratio: 1e-4,
     };
     while t < t_end {
+        if attempts % crate::interrupt::CHECK_EVERY == 0 {
+            crate::interrupt::check()?;
+        }
         attempts += 1;
         if attempts > ctl.max_steps {
             let why = format!(

@@ -33,6 +33,9 @@ pub(crate) fn exact_run(
     let mut u0 = input.value(0.0);
     rec.record(&sys, 0.0, x0, &mut cursor);
     for step in 0..steps {
+        if step % crate::interrupt::CHECK_EVERY == 0 {
+            crate::interrupt::check()?;
+        }
         let t1 = (step + 1) as f64 * dt;
         let u1 = input.value(t1);
         disc.step(&dev, &u0, &u1, &mut next);

@@ -24,7 +24,7 @@ pub use system::N_WORK;
 pub use trajectory::{EnergyTrack, SimWarning, Stats, Trajectory, ENERGY_CHANNELS};
 
 use crate::error::{KdsError, Result};
-use crate::model::Model;
+use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use dopri::{dopri_run, Control};
 use exact::exact_run;
@@ -257,16 +257,17 @@ pub(crate) fn sample_times(t_end: f64, sample_dt: f64) -> Vec<f64> {
     t
 }
 
-/// Integer n with n·unit = span (to 1e-9 relative), or an error naming both.
-fn whole_multiple(span: f64, unit: f64, what: &str, of: &str) -> Result<usize> {
+/// The whole number n (as a float, so a huge one is not saturated) with n·unit = span (to
+/// 1e-9 relative), or an error naming both.
+fn whole_multiple(span: f64, unit: f64, what: &str, of: &str) -> Result<f64> {
     let n = (span / unit).round();
-    if n < 1.0 || (n * unit - span).abs() > 1e-9 * span.abs().max(unit) {
+    if !n.is_finite() || n < 1.0 || (n * unit - span).abs() > 1e-9 * span.abs().max(unit) {
         return Err(KdsError::invalid_input(
             what,
             format!("{span:e} s must be a whole multiple of {of} = {unit:e} s"),
         ));
     }
-    Ok(n as usize)
+    Ok(n)
 }
 
 /// Steps to t_end and steps per output sample of a fixed-step run, refused up front when the
@@ -279,14 +280,45 @@ pub(crate) fn fixed_step_grid(
 ) -> Result<(usize, usize)> {
     let steps = whole_multiple(t_end, dt, "t_end", "dt")?;
     let stride = whole_multiple(sample_dt, dt, "sample_dt", "dt")?;
-    if steps > max_steps {
+    // Compared as floats: `t_end = 1e300` needs 1e304 steps, not usize::MAX.
+    if steps > max_steps as f64 {
         return Err(integration_error(
             0.0,
             dt,
-            format!("{steps} steps needed, more than max_steps = {max_steps}"),
+            format!("{steps:.4e} steps needed, more than max_steps = {max_steps}"),
         ));
     }
-    Ok((steps, stride))
+    Ok((steps as usize, stride as usize))
+}
+
+/// The samples a run to `t_end` recorded every `sample_dt` holds (t = 0, the grid, t_end), as
+/// a float: it is estimated before anything is allocated.
+pub fn sample_count(t_end: f64, sample_dt: f64) -> f64 {
+    (t_end / sample_dt).floor() + 2.0
+}
+
+/// Bytes one sample of a run of `model` costs at its peak: t, states, derivatives, inputs,
+/// input rates and the energy track, twice (the core's trajectory and the NumPy copies Python
+/// reads), plus the adaptive method's list of sample times.
+pub fn bytes_per_sample(model: &Model, track_energy: bool) -> usize {
+    let energy = if track_energy { 4 } else { 0 };
+    let row = 1 + 2 * model.n_states() + 2 * N_INPUTS + energy;
+    8 * (2 * row + 1)
+}
+
+/// The peak bytes of the trajectory of the run `opts` asks of `model` (see
+/// [`bytes_per_sample`]).
+pub fn trajectory_bytes(model: &Model, opts: &SimOptions) -> f64 {
+    sample_count(opts.t_end, opts.sample_dt) * bytes_per_sample(model, opts.track_energy) as f64
+}
+
+/// Refuse, before anything is allocated, a run whose trajectory exceeds the memory limit.
+fn reserve_trajectory(model: &Model, opts: &SimOptions) -> Result<usize> {
+    crate::limits::reserve(
+        "trajectory samples",
+        sample_count(opts.t_end, opts.sample_dt),
+        bytes_per_sample(model, opts.track_energy),
+    )
 }
 
 fn positive(value: f64, what: &str) -> Result<f64> {
@@ -303,6 +335,7 @@ fn positive(value: f64, what: &str) -> Result<f64> {
 /// Simulate `model` driven by `input` from t = 0 to `opts.t_end`.
 pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result<Trajectory> {
     opts.validate()?;
+    reserve_trajectory(model, opts)?;
     let t_end = opts.t_end;
     if input.start() > 0.0 || input.end() < t_end * (1.0 - 1e-12) {
         return Err(KdsError::invalid_input(
@@ -422,9 +455,19 @@ pub fn simulate_many(
     threads: Option<usize>,
 ) -> Result<Vec<Result<Trajectory>>> {
     use rayon::prelude::*;
+    // Every trajectory of the batch is held at once: the limit bounds their sum.
+    let total: f64 = jobs
+        .iter()
+        .map(|(model, _, opts)| trajectory_bytes(model, opts))
+        .sum();
+    crate::limits::reserve("batch trajectories", total, 1)?;
     crate::parallel::in_pool(threads, || {
         jobs.par_iter()
-            .map(|(model, input, opts)| simulate(model, input, opts))
+            .map(|(model, input, opts)| {
+                // Jobs not yet started when Ctrl-C came do not start.
+                crate::interrupt::check()?;
+                simulate(model, input, opts)
+            })
             .collect()
     })
 }

@@ -59,7 +59,10 @@ impl Landscape {
     /// caller may itself run in parallel).
     pub fn of<F: Fn(C64) -> f64>(f: F, r: f64, n: usize) -> Self {
         let values = (0..n * n)
-            .map(|k| f(grid_point(k / n, k % n, n, r)))
+            .map(|k| match crate::interrupt::check() {
+                Ok(()) => f(grid_point(k / n, k % n, n, r)),
+                Err(_) => f64::NAN,
+            })
             .collect();
         Landscape {
             n,
@@ -75,8 +78,11 @@ impl Landscape {
         let r = radius(f_hi);
         let values = (0..n * n)
             .into_par_iter()
-            .map(|k| sys.log_abs_det(grid_point(k / n, k % n, n, r)))
-            .collect();
+            .map(|k| {
+                crate::interrupt::check()?;
+                Ok(sys.log_abs_det(grid_point(k / n, k % n, n, r)))
+            })
+            .collect::<Result<_>>()?;
         Ok(Landscape {
             n,
             radius: r,

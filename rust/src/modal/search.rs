@@ -113,6 +113,7 @@ pub fn search(
         iters: 0,
     };
     state.seed_from(seeds);
+    crate::interrupt::check()?;
     let mut level = 0;
     let count = loop {
         let n = opts.grid << level;
@@ -122,6 +123,7 @@ pub fn search(
             state.seed_around_poles_and_roots(n);
         }
         state.seed_from_landscape(n);
+        crate::interrupt::check()?;
         let count = state.count()?;
         if count.total() == count.roots.len() as i64 {
             break count;
@@ -212,6 +214,9 @@ impl Search<'_> {
 
     /// Newton from `seed`, deflating every root found so far; a converged root is recorded.
     fn polish(&mut self, seed: C64) {
+        if crate::interrupt::check().is_err() {
+            return;
+        }
         let known = self.all();
         if let Some(r) = newton(self.sys, seed, &known, &mut self.iters) {
             self.add(r);
@@ -298,6 +303,7 @@ impl Search<'_> {
 
     /// Winding of det T and the pole count 2 · wind(u) on the circle |s| = r.
     fn windings(&self, r: f64) -> Result<(i64, i64)> {
+        crate::interrupt::check()?;
         let sys = self.sys;
         let det_phase = |s: C64| {
             let e = sys.eval_phase(s);
@@ -390,6 +396,7 @@ fn winding<F: Fn(C64) -> Option<C64>>(phase: &F, r: f64, region: &str) -> Result
     let mut total = 0.0;
     let mut budget = 200_000usize;
     for k in 0..n0 {
+        crate::interrupt::check()?;
         let (t0, t1) = (
             2.0 * PI * k as f64 / n0 as f64,
             2.0 * PI * (k + 1) as f64 / n0 as f64,
@@ -409,6 +416,9 @@ fn winding<F: Fn(C64) -> Option<C64>>(phase: &F, r: f64, region: &str) -> Result
             budget = budget.checked_sub(1).ok_or_else(|| {
                 failure("argument-principle refinement exceeded its evaluation budget".into())
             })?;
+            if budget % 256 == 0 {
+                crate::interrupt::check()?;
+            }
             let m = 0.5 * (a + b);
             let pm = sample(m)?;
             stack.push((m, pm, b, pb, depth + 1));

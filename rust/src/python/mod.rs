@@ -152,6 +152,65 @@ pub(crate) fn interruptible<R: Send>(
     }
 }
 
+/// An integer argument in [lo, hi], or the `InvalidInputError` naming it: a bool, a float or
+/// an int that does not fit (`max_steps=10**400`) is refused by name, never with PyO3's bare
+/// `TypeError`/`OverflowError`. Python and NumPy integers are accepted (`__index__`).
+pub(crate) fn count_arg(what: &str, obj: &Bound<'_, PyAny>, lo: u64, hi: u64) -> PyResult<u64> {
+    let shown = || obj.repr().map_or_else(|_| "?".to_string(), |r| r.to_string());
+    let not_integer = || {
+        to_pyerr(KdsError::invalid_input(
+            what,
+            format!("must be an integer, got {}", shown()),
+        ))
+    };
+    if obj.is_instance_of::<pyo3::types::PyBool>() {
+        return Err(not_integer());
+    }
+    match obj.extract::<i128>() {
+        Ok(v) if (lo as i128..=hi as i128).contains(&v) => Ok(v as u64),
+        Ok(_) => Err(out_of_range(what, lo, hi, shown())),
+        Err(e) if e.is_instance_of::<pyo3::exceptions::PyOverflowError>(obj.py()) => {
+            Err(out_of_range(what, lo, hi, shown()))
+        }
+        Err(_) => Err(not_integer()),
+    }
+}
+
+fn out_of_range(what: &str, lo: u64, hi: u64, shown: String) -> PyErr {
+    to_pyerr(KdsError::invalid_input(
+        what,
+        format!("must be an integer in [{lo}, {hi}], got {shown}"),
+    ))
+}
+
+/// `count_arg` for a size or count that indexes memory.
+pub(crate) fn usize_arg(what: &str, obj: &Bound<'_, PyAny>, lo: usize) -> PyResult<usize> {
+    count_arg(what, obj, lo as u64, usize::MAX as u64).map(|v| v as usize)
+}
+
+/// The `threads=` argument of a parallel call: None, or an integer in [1, MAX_THREADS].
+pub(crate) fn threads_arg(obj: &Bound<'_, PyAny>) -> PyResult<Option<usize>> {
+    if obj.is_none() {
+        return Ok(None);
+    }
+    let max = crate::parallel::MAX_THREADS as u64;
+    count_arg("threads", obj, 1, max).map(|v| Some(v as usize))
+}
+
+/// A list of seeds, each an integer in [0, 2**64).
+pub(crate) fn seeds_arg(obj: &Bound<'_, PyAny>) -> PyResult<Vec<u64>> {
+    let mut seeds = Vec::new();
+    for item in obj.try_iter().map_err(|_| {
+        to_pyerr(KdsError::invalid_input(
+            "seeds",
+            "must be a list of integers",
+        ))
+    })? {
+        seeds.push(count_arg("seeds", &item?, 0, u64::MAX)?);
+    }
+    Ok(seeds)
+}
+
 pub(crate) fn matrix_to_numpy<'py>(
     py: Python<'py>,
     m: &DMatrix<f64>,
@@ -512,7 +571,8 @@ fn set_memory_limit(limit: &Bound<'_, PyAny>) -> PyResult<()> {
 /// Check that `count` items of `bytes_each` bytes fit the memory limit; returns `count` rounded
 /// up. For Python code that allocates in proportion to a request.
 #[pyfunction]
-fn reserve(what: &str, count: f64, bytes_each: usize) -> PyResult<usize> {
+fn reserve(what: &str, count: f64, bytes_each: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let bytes_each = usize_arg("bytes_each", bytes_each, 0)?;
     crate::limits::reserve(what, count, bytes_each).map_err(to_pyerr)
 }
 

@@ -2,7 +2,7 @@
 //! `Mode` and `SearchResult`, the evaluations of det(sI − Â(s)) (in a rayon pool of their own,
 //! GIL released), the landscape, Â(s) and the constants Python reads.
 
-use super::{to_pyerr, PyModel};
+use super::{interruptible, threads_arg, to_pyerr, usize_arg, PyModel};
 use crate::error::KdsError;
 use crate::modal::{
     self, landscape, EnergyShares, Landscape, Lines, ModalSystem, Mode, ModeLabel, SearchOptions,
@@ -60,18 +60,38 @@ fn points_of(s: &PyReadonlyArray1<'_, Complex64>) -> PyResult<Vec<Complex64>> {
     Ok(points)
 }
 
-/// `f` at every point, in a pool of `threads` (serially for a few points); same values either way.
+/// `f` at every point, in a pool of `threads` (serially for a few points); same values either
+/// way. Many points run off the calling thread, the GIL released and Ctrl-C heard
+/// ([`interruptible`]); a few (the paper method's Nelder–Mead asks for one at a time) run
+/// directly, where a thread start would cost more than the work.
 fn map_points<T: Send>(
+    py: Python<'_>,
     points: &[Complex64],
     threads: Option<usize>,
-    f: impl Fn(Complex64) -> T + Sync,
-) -> crate::error::Result<Vec<T>> {
-    if points.len() < SERIAL_BELOW || threads == Some(1) {
+    f: impl Fn(Complex64) -> T + Sync + Send,
+) -> PyResult<Vec<T>> {
+    if points.len() < SERIAL_BELOW {
         // Check a given count; the default needs no check (and finding it costs a system call).
-        thread_count(threads.or(Some(1)))?;
+        thread_count(threads.or(Some(1))).map_err(to_pyerr)?;
         return Ok(points.iter().map(|z| f(*z)).collect());
     }
-    in_pool(threads, || points.par_iter().map(|z| f(*z)).collect())
+    let each = |z: &Complex64| {
+        crate::interrupt::check()?;
+        Ok(f(*z))
+    };
+    interruptible(py, || {
+        if threads == Some(1) {
+            return points.iter().map(each).collect();
+        }
+        in_pool(threads, || points.par_iter().map(each).collect())?
+    })
+}
+
+/// Refuse an evaluation whose points (in, and out as `bytes_out` each) exceed the memory limit.
+fn reserve_points(points: usize, bytes_out: usize) -> PyResult<()> {
+    let bytes_each = std::mem::size_of::<Complex64>() + bytes_out;
+    crate::limits::reserve("s points", points as f64, bytes_each).map_err(to_pyerr)?;
+    Ok(())
 }
 
 /// One mode: a complex pair (its upper member) or a real root, with its shape on `SHAPE_DOFS`,
@@ -337,14 +357,13 @@ fn modal_log_abs_det<'py>(
     model: &PyModel,
     s: PyReadonlyArray1<'py, Complex64>,
     lines: &str,
-    threads: Option<usize>,
+    #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
+    reserve_points(s.len()?, 8)?;
     let points = points_of(&s)?;
     let sys = ModalSystem::new(&model.inner, lines);
-    let out = py
-        .detach(|| map_points(&points, threads, |z| sys.log_abs_det(z)))
-        .map_err(to_pyerr)?;
+    let out = map_points(py, &points, threads, |z| sys.log_abs_det(z))?;
     Ok(PyArray1::from_vec(py, out))
 }
 
@@ -356,15 +375,22 @@ fn modal_dlog_det<'py>(
     model: &PyModel,
     s: PyReadonlyArray1<'py, Complex64>,
     lines: &str,
-    threads: Option<usize>,
+    #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<Complex64>>> {
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
+    reserve_points(s.len()?, 16)?;
     let points = points_of(&s)?;
     let sys = ModalSystem::new(&model.inner, lines);
-    let out = py
-        .detach(|| map_points(&points, threads, |z| sys.eval(z).dlog))
-        .map_err(to_pyerr)?;
+    let out = map_points(py, &points, threads, |z| sys.eval(z).dlog)?;
     Ok(PyArray1::from_vec(py, out))
+}
+
+fn landscape_size_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    usize_arg("n", obj, 0)
+}
+
+fn search_grid_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    usize_arg("grid", obj, 0)
 }
 
 type LandscapeArrays<'py> = (
@@ -381,16 +407,17 @@ fn modal_landscape<'py>(
     py: Python<'py>,
     model: &PyModel,
     f_hi: f64,
-    n: usize,
+    #[pyo3(from_py_with = landscape_size_arg)] n: usize,
     lines: &str,
-    threads: Option<usize>,
+    #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
 ) -> PyResult<LandscapeArrays<'py>> {
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
+    Landscape::check(f_hi, n).map_err(to_pyerr)?;
+    crate::limits::reserve("landscape points", n as f64 * n as f64, 8).map_err(to_pyerr)?;
     let sys = ModalSystem::new(&model.inner, lines);
-    let land = py
-        .detach(|| in_pool(threads, || Landscape::log_abs_det(&sys, f_hi, n)))
-        .and_then(|r| r)
-        .map_err(to_pyerr)?;
+    let land = interruptible(py, || {
+        in_pool(threads, || Landscape::log_abs_det(&sys, f_hi, n))?
+    })?;
     let (re, im) = land.axes();
     let values = PyArray1::from_vec(py, land.values).reshape([n, n])?;
     Ok((
@@ -409,14 +436,15 @@ fn modal_search(
     f_lo: f64,
     f_hi: f64,
     lines: &str,
-    grid: usize,
+    #[pyo3(from_py_with = search_grid_arg)] grid: usize,
 ) -> PyResult<PySearchResult> {
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
     let opts = SearchOptions { f_lo, f_hi, grid };
+    // The search refines its landscape up to 4 × `grid` points per side (modal::search).
+    let finest = 4.0 * grid as f64;
+    crate::limits::reserve("search landscape points", finest * finest, 8).map_err(to_pyerr)?;
     let inner = &model.inner;
-    let res = py
-        .detach(|| modal::det_search(inner, lines, &opts))
-        .map_err(to_pyerr)?;
+    let res = interruptible(py, || modal::det_search(inner, lines, &opts))?;
     Ok(PySearchResult { inner: res })
 }
 

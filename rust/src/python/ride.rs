@@ -3,7 +3,9 @@
 //! constants the Python layer reads. Validation and conversion only; long work runs with the
 //! GIL released, the Monte Carlo in a pool of its own (`threads=`).
 
-use super::{slice_of, to_pyerr, PyModel};
+use super::{
+    count_arg, interruptible, seeds_arg, slice_of, threads_arg, to_pyerr, usize_arg, PyModel,
+};
 use crate::error::KdsError;
 use crate::ride::{
     monte_carlo_rms, output_psd, slowest_decay_time, spectral_rms, MonteCarlo, RideSystem,
@@ -268,6 +270,22 @@ impl PyMonteCarloOptions {
     }
 }
 
+fn n_samples_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    usize_arg("n_samples", obj, 0)
+}
+
+fn seed_arg(obj: &Bound<'_, PyAny>) -> PyResult<u64> {
+    count_arg("seed", obj, 0, u64::MAX)
+}
+
+fn components_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    usize_arg("components", obj, 0)
+}
+
+fn panels_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    usize_arg("panels", obj, 0)
+}
+
 /// The left and right sum-of-cosines tracks of one seed: z(x) = Re Σ c_k exp(j 2π n_k x), with
 /// spatial frequencies n_k (cycles/m) and complex amplitudes c_k (m).
 #[pyclass(frozen, module = "kds._core", name = "Tracks")]
@@ -345,7 +363,7 @@ impl PyTracks {
         offsets: Vec<f64>,
         x0: f64,
         dx: f64,
-        n_samples: usize,
+        #[pyo3(from_py_with = n_samples_arg)] n_samples: usize,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let x0 = finite("x0", x0, "m")?;
         let dx = finite("dx", dx, "m")?;
@@ -358,16 +376,22 @@ impl PyTracks {
         for &o in &offsets {
             finite("offset", o, "m")?;
         }
-        let pair = [self.left.clone(), self.right.clone()];
         let m = offsets.len();
-        let data = py.detach(|| {
+        let cells = n_samples as f64 * m as f64;
+        let cells = crate::limits::reserve("road samples", cells, 8).map_err(to_pyerr)?;
+        let pair = [self.left.clone(), self.right.clone()];
+        let data = interruptible(py, || {
             let mut s = Sampler::new(&pair, &offsets, x0, dx);
-            let mut out = vec![0.0; n_samples * m];
-            for row in out.chunks_exact_mut(m) {
+            let mut out = vec![0.0; cells];
+            for (k, row) in out.chunks_exact_mut(m).enumerate() {
+                // A row costs a few ns per component: 16 rows are ~1 ms at the most components.
+                if k % 16 == 0 {
+                    crate::interrupt::check()?;
+                }
                 s.next(row);
             }
-            out
-        });
+            Ok(out)
+        })?;
         PyArray1::from_vec(py, data).reshape([n_samples, m])
     }
 
@@ -439,8 +463,8 @@ fn road_tracks(
     py: Python<'_>,
     spectrum: &PyRoadSpectrum,
     band: (f64, f64),
-    seed: u64,
-    components: usize,
+    #[pyo3(from_py_with = seed_arg)] seed: u64,
+    #[pyo3(from_py_with = components_arg)] components: usize,
     coherence: CoherenceArg<'_>,
     period: Option<f64>,
 ) -> PyResult<PyTracks> {
@@ -455,10 +479,20 @@ fn road_tracks(
             )));
         }
     }
-    let [left, right] = py.detach(|| match period {
-        Some(p) => grid_tracks(&psd, syn.band, p, seed, coh.as_ref()),
-        None => tracks(&psd, &syn, seed, coh.as_ref()),
-    });
+    // Two tracks of a frequency and a complex amplitude per component (one per 1/period of
+    // band on a grid), each copied once more to NumPy when read.
+    let per_track = match period {
+        Some(p) => p * (syn.band.1 - syn.band.0) + 1.0,
+        None => components as f64,
+    };
+    let bytes_each = 2 * (8 + std::mem::size_of::<Complex64>());
+    crate::limits::reserve("road components", 2.0 * per_track, bytes_each).map_err(to_pyerr)?;
+    let [left, right] = interruptible(py, || {
+        Ok(match period {
+            Some(p) => grid_tracks(&psd, syn.band, p, seed, coh.as_ref()),
+            None => tracks(&psd, &syn, seed, coh.as_ref()),
+        })
+    })?;
     Ok(PyTracks { left, right })
 }
 
@@ -501,12 +535,11 @@ fn ride_spectral_rms(
     road: &PyRoad,
     weighting: Option<&str>,
     point: Option<(f64, f64)>,
-    panels: usize,
+    #[pyo3(from_py_with = panels_arg)] panels: usize,
 ) -> PyResult<f64> {
     let w = weighting_of(weighting)?;
     let sys = RideSystem::new(&model.inner, point).map_err(to_pyerr)?;
-    py.detach(|| spectral_rms(&sys, &road.inner, w, panels))
-        .map_err(to_pyerr)
+    interruptible(py, || spectral_rms(&sys, &road.inner, w, panels))
 }
 
 /// One-sided PSD (m²/s⁴/Hz) of the (weighted) body-point acceleration at frequencies f (Hz).
@@ -522,10 +555,10 @@ fn ride_output_psd<'py>(
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let w = weighting_of(weighting)?;
     let sys = RideSystem::new(&model.inner, point).map_err(to_pyerr)?;
+    // The frequencies copied, and the PSD.
+    crate::limits::reserve("frequencies", f.len()? as f64, 16).map_err(to_pyerr)?;
     let f = owned_f64(&f);
-    let psd = py
-        .detach(|| output_psd(&sys, &road.inner, w, &f))
-        .map_err(to_pyerr)?;
+    let psd = interruptible(py, || output_psd(&sys, &road.inner, w, &f))?;
     Ok(PyArray1::from_vec(py, psd))
 }
 
@@ -542,18 +575,18 @@ fn ride_monte_carlo<'py>(
     py: Python<'py>,
     model: &PyModel,
     road: &PyRoad,
-    seeds: Vec<u64>,
+    #[pyo3(from_py_with = seeds_arg)] seeds: Vec<u64>,
     options: Option<&PyMonteCarloOptions>,
     weighting: Option<&str>,
     point: Option<(f64, f64)>,
-    threads: Option<usize>,
+    #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let w = weighting_of(weighting)?;
     let sys = RideSystem::new(&model.inner, point).map_err(to_pyerr)?;
     let opts = options.map_or_else(MonteCarlo::default, |o| o.inner);
-    let rms = py
-        .detach(|| monte_carlo_rms(&sys, &road.inner, w, &opts, &seeds, threads))
-        .map_err(to_pyerr)?;
+    let rms = interruptible(py, || {
+        monte_carlo_rms(&sys, &road.inner, w, &opts, &seeds, threads)
+    })?;
     Ok(PyArray1::from_vec(py, rms))
 }
 

@@ -2,7 +2,7 @@
 //! parallel batch (a rayon pool per call), the RK4 stability limit and the default step.
 //! NumPy data is copied into owned buffers before the GIL is released.
 
-use super::{interruptible, to_pyerr, PyModel};
+use super::{interruptible, threads_arg, to_pyerr, usize_arg, PyModel};
 use crate::error::KdsError;
 use crate::integrate::{
     default_dt, rk4_stability_limit, simulate, simulate_many, Dynamics, EnergyTrack, Method,
@@ -16,7 +16,14 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUnty
 use pyo3::prelude::*;
 use pyo3::types::{PyComplex, PyDict, PyList, PyTuple};
 
-fn rows<'py>(py: Python<'py>, data: &[f64], cols: usize) -> PyResult<Bound<'py, PyAny>> {
+/// A copy of `data` as NumPy rows of `cols`, refused above the memory limit (`what` names it).
+fn rows<'py>(
+    py: Python<'py>,
+    what: &str,
+    data: &[f64],
+    cols: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    crate::limits::reserve(what, data.len() as f64, 8).map_err(to_pyerr)?;
     let n = data.len().checked_div(cols).unwrap_or(0);
     Ok(PyArray1::from_slice(py, data)
         .reshape([n, cols])?
@@ -37,6 +44,10 @@ fn owned_2d(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<f64>> {
 }
 
 // ---- options -------------------------------------------------------------------------------
+
+fn max_steps_arg(obj: &Bound<'_, PyAny>) -> PyResult<usize> {
+    usize_arg("max_steps", obj, 1)
+}
 
 /// The options of a run, checked at construction (each error names its option). Times in s.
 /// `t_end` None: the end of the input series (a batch job's own t_end replaces it).
@@ -86,7 +97,7 @@ impl PySimOptions {
         sample_dt: f64,
         rtol: f64,
         atol: Option<Vec<f64>>,
-        max_steps: usize,
+        #[pyo3(from_py_with = max_steps_arg)] max_steps: usize,
         energy: bool,
         x0: Option<Vec<f64>>,
         max_step: Option<f64>,
@@ -370,22 +381,22 @@ impl PyTrajectory {
     /// Absolute states, one row per sample (pressures in Pa absolute).
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, &self.inner.states, self.inner.n_states)
+        rows(py, "trajectory states", &self.inner.states, self.inner.n_states)
     }
     /// ẋ at the samples.
     #[getter]
     fn derivatives<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, &self.inner.derivatives, self.inner.n_states)
+        rows(py, "trajectory derivatives", &self.inner.derivatives, self.inner.n_states)
     }
     /// u = [z_gA, z_gB, z_gC, z_gD, M_x] at the samples (m, N m).
     #[getter]
     fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, &self.inner.inputs, N_INPUTS)
+        rows(py, "trajectory inputs", &self.inner.inputs, N_INPUTS)
     }
     /// Derivative of the input interpolant at the samples (m/s, N m/s).
     #[getter]
     fn input_rates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, &self.inner.input_rates, N_INPUTS)
+        rows(py, "trajectory input rates", &self.inner.input_rates, N_INPUTS)
     }
     #[getter]
     fn state_names(&self) -> Vec<String> {
@@ -398,6 +409,7 @@ impl PyTrajectory {
         let Some(e) = &self.inner.energy else {
             return Ok(None);
         };
+        crate::limits::reserve("energy series", 4.0 * e.stored.len() as f64, 8).map_err(to_pyerr)?;
         let d = PyDict::new(py);
         d.set_item("stored", PyArray1::from_slice(py, &e.stored))?;
         d.set_item("work_input", PyArray1::from_slice(py, &e.work_input))?;
@@ -445,6 +457,8 @@ impl PyTrajectory {
     }
     /// Every derived channel by name (SI; see `kds.simulation`), one array over the samples.
     fn channels<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let count = self.channel_names().len() as f64 * self.inner.t.len() as f64;
+        crate::limits::reserve("trajectory channels", count, 8).map_err(to_pyerr)?;
         let ch = self.inner.channels(&self.model);
         let d = PyDict::new(py);
         for (name, column) in ch.names.into_iter().zip(ch.columns) {
@@ -558,7 +572,7 @@ fn simulate_batch<'py>(
     py: Python<'py>,
     jobs: Vec<Job<'py>>,
     options: &PySimOptions,
-    threads: Option<usize>,
+    #[pyo3(from_py_with = threads_arg)] threads: Option<usize>,
 ) -> PyResult<Bound<'py, PyList>> {
     let mut owned: Vec<(Model, InputSignal, SimOptions)> = Vec::with_capacity(jobs.len());
     for (model, times, values, t_end) in &jobs {
@@ -574,6 +588,16 @@ fn simulate_batch<'py>(
         }
     }
     Ok(out)
+}
+
+/// The peak bytes (a float: it may exceed any integer) of the trajectory of a run of `model`
+/// with `options` to `t_end` (s; None: the options' own end), the core's copy and NumPy's:
+/// what Python checks against the memory limit before it builds the run's inputs.
+#[pyfunction]
+#[pyo3(signature = (model, options, t_end = None))]
+fn trajectory_bytes(model: &PyModel, options: &PySimOptions, t_end: Option<f64>) -> f64 {
+    let end = t_end.or(options.t_end).unwrap_or(options.inner.t_end);
+    crate::integrate::trajectory_bytes(&model.inner, &options.with_end(end))
 }
 
 /// The largest stable RK4 step of the vehicle's linear model.
@@ -606,6 +630,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyTrajectory>()?;
     m.add_function(wrap_pyfunction!(simulate_one, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory_bytes, m)?)?;
     m.add_function(wrap_pyfunction!(rk4_limit, m)?)?;
     m.add_function(wrap_pyfunction!(default_step, m)?)?;
     m.add_function(wrap_pyfunction!(channel_names, m)?)?;

@@ -146,7 +146,7 @@ pub fn monte_carlo_mean_square(
     let n_warm = (opts.warmup / opts.dt).round() as usize;
     let n_rec = (opts.duration / opts.dt).round() as usize;
     let z = wheel_inputs_fft(sys, road, opts.dt, n_warm + n_rec + 1, seed)?;
-    let ms = stepper.mean_square(&z, n_warm, n_rec);
+    let ms = stepper.mean_square(&z, n_warm, n_rec)?;
     if !ms.is_finite() {
         return Err(KdsError::Integration {
             t: (n_warm + n_rec) as f64 * opts.dt,
@@ -155,6 +155,25 @@ pub fn monte_carlo_mean_square(
         });
     }
     Ok(ms)
+}
+
+/// Bytes one seed holds while it runs: four wheel inputs and the FFT buffer of M samples
+/// (M the power of two ≥ the samples), and its two grid tracks (a frequency and a complex
+/// amplitude per component, one component per 1/period of band).
+pub fn seed_bytes(road: &Road, opts: &MonteCarlo) -> f64 {
+    let samples = ((opts.warmup + opts.duration) / opts.dt).round() + 1.0;
+    let m = 2f64.powi(samples.max(2.0).log2().ceil() as i32);
+    let period = m * road.speed * opts.dt;
+    let components = period * (road.band.1 - road.band.0) + 1.0;
+    m * (4.0 * 8.0 + 16.0) + 2.0 * components * (8.0 + 16.0)
+}
+
+/// Refuse a Monte Carlo whose seeds running at once (one per thread) exceed the memory limit.
+fn reserve_seeds(road: &Road, opts: &MonteCarlo, seeds: usize, threads: Option<usize>) -> Result<()> {
+    let at_once = crate::parallel::thread_count(threads)?.min(seeds.max(1));
+    let bytes = at_once as f64 * seed_bytes(road, opts) + 8.0 * seeds as f64;
+    crate::limits::reserve("Monte-Carlo seeds running at once", bytes, 1)?;
+    Ok(())
 }
 
 /// RMS (m/s²) of each seed, seeds in parallel in a pool of `threads` threads (None: the
@@ -171,6 +190,7 @@ pub fn monte_carlo_rms(
     road.check()?;
     opts.check()?;
     opts.check_resolves(road)?;
+    reserve_seeds(road, opts, seeds.len(), threads)?;
     let stepper = RideStepper::new(sys, weighting, opts.dt)?;
     in_pool(threads, || {
         seeds

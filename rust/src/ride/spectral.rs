@@ -35,7 +35,13 @@ pub fn output_psd(
     let fr = FrequencyResponse::new(sys);
     let mut work = Vec::new();
     f.iter()
-        .map(|&fi| psd_at(&fr, sys, road, weighting, fi, &mut work))
+        .enumerate()
+        .map(|(k, &fi)| {
+            if k % 256 == 0 {
+                crate::interrupt::check()?;
+            }
+            psd_at(&fr, sys, road, weighting, fi, &mut work)
+        })
         .collect()
 }
 
@@ -81,6 +87,10 @@ pub fn spectral_rms(
     let mut total = 0.0;
     // ∫ S(f) df = ∫ S(e^u) e^u du: log panels follow the resonances' constant relative width.
     for p in 0..panels {
+        // A panel is 8 frequency responses (~10 µs or more): check every few dozen.
+        if p % 32 == 0 {
+            crate::interrupt::check()?;
+        }
         let mid = u_lo + (p as f64 + 0.5) * du;
         for (xi, wi) in GL8 {
             let f = (mid + 0.5 * du * xi).exp();

@@ -22,12 +22,20 @@ pub trait Propagator {
 
 /// Mean square of the output over samples `n_warm .. n_warm + n_rec` of a run from equilibrium
 /// driven by the wheel inputs `z` (each at least n_warm + n_rec + 1 long).
-pub fn mean_square<P: Propagator>(p: &P, z: &[Vec<f64>; 4], n_warm: usize, n_rec: usize) -> f64 {
+pub fn mean_square<P: Propagator>(
+    p: &P,
+    z: &[Vec<f64>; 4],
+    n_warm: usize,
+    n_rec: usize,
+) -> crate::Result<f64> {
     let [za, zb, zc, zd] = z;
     let mut state = p.initial();
     let mut uu = [0.0; 8];
     let mut sum = 0.0;
     for k in 0..n_warm + n_rec {
+        if k % crate::interrupt::CHECK_EVERY == 0 {
+            crate::interrupt::check()?;
+        }
         let u = [za[k], zb[k], zc[k], zd[k]];
         if k >= n_warm {
             let y = p.output(&state, &u);
@@ -37,7 +45,7 @@ pub fn mean_square<P: Propagator>(p: &P, z: &[Vec<f64>; 4], n_warm: usize, n_rec
         uu[4..].copy_from_slice(&[za[k + 1], zb[k + 1], zc[k + 1], zd[k + 1]]);
         p.advance(&mut state, &uu);
     }
-    sum / n_rec as f64
+    Ok(sum / n_rec as f64)
 }
 
 /// The discretized vehicle (+ weighting filter) with its output, in flat column-major form for
@@ -308,7 +316,7 @@ impl RideStepper {
     }
 
     /// Mean square of the output over a run (see [`mean_square`]), in the accepted form.
-    pub fn mean_square(&self, z: &[Vec<f64>; 4], n_warm: usize, n_rec: usize) -> f64 {
+    pub fn mean_square(&self, z: &[Vec<f64>; 4], n_warm: usize, n_rec: usize) -> crate::Result<f64> {
         match &self.modal {
             Some(modal) => mean_square(modal, z, n_warm, n_rec),
             None => mean_square(&self.dense, z, n_warm, n_rec),

@@ -51,6 +51,7 @@ pub fn sample_fft_pair(
     first: &mut [f64],
     second: &mut [f64],
 ) -> Result<()> {
+    crate::interrupt::check()?;
     let m = buf.len();
     if !m.is_power_of_two() {
         return Err(KdsError::invalid_input(
