@@ -12,6 +12,7 @@ import subprocess
 import sys
 import textwrap
 import time
+from pathlib import Path
 
 import pytest
 
@@ -61,6 +62,7 @@ CASES: dict[str, tuple[str, str, str]] = {
 
 CHILD = """
 import time
+import traceback
 import kds
 from kds import scenarios
 v = kds.Vehicle.paper()
@@ -69,20 +71,23 @@ print("ready", flush=True)
 try:
     {long}
     print("finished", flush=True)
-except KeyboardInterrupt:
-    print(f"caught {{time.monotonic()!r}}", flush=True)
+except KeyboardInterrupt as exc:
+    at = time.monotonic()
+    # Where it was raised: the line of the innermost Python frame, the call into the core.
+    print(f"caught {{at!r}} in {{traceback.extract_tb(exc.__traceback__)[-1].line}}", flush=True)
 {short}
 print("after ok", flush=True)
 """
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_sigint_stops_a_long_call_quickly(case: str) -> None:
+def test_sigint_stops_a_long_call_quickly(case: str, tmp_path: Path) -> None:
     setup, long_call, short_call = CASES[case]
-    code = CHILD.format(setup=textwrap.dedent(setup), long=long_call, short=short_call)
+    script = tmp_path / "child.py"  # a file, so that the traceback shows its lines
+    script.write_text(CHILD.format(setup=textwrap.dedent(setup), long=long_call, short=short_call))
     env = dict(os.environ, RAYON_NUM_THREADS="2")
     child = subprocess.Popen(
-        [sys.executable, "-c", code],
+        [sys.executable, str(script)],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -101,9 +106,11 @@ def test_sigint_stops_a_long_call_quickly(case: str) -> None:
             child.kill()
             child.communicate()
     assert "finished" not in rest, f"{case}: the call ended before the signal; make it longer"
-    caught = re.search(r"caught ([0-9.e+]+)", rest)
+    caught = re.search(r"caught ([0-9.e+]+) in (.*)", rest)
     assert caught, f"{case}: no KeyboardInterrupt\nstdout: {rest}\nstderr: {stderr}"
     latency = float(caught.group(1)) - sent
+    # Raised by the Rust call, not by Python code before or after it.
+    assert "core." in caught.group(2), f"{case}: interrupted in {caught.group(2)!r}"
     assert latency < 1.5, f"{case}: KeyboardInterrupt {latency:.3f} s after the SIGINT"
     assert "after ok" in rest, f"{case}: the normal call after it failed\nstderr: {stderr}"
     assert "PanicException" not in stderr and "panicked" not in stderr, stderr

@@ -42,7 +42,7 @@ def run_child(code: str, env: dict[str, str] | None = None) -> list[dict[str, ob
         """
         import json
         import kds
-        from kds import _core, road, scenarios
+        from kds import _core, ride, road, scenarios
         from kds.errors import MemoryLimitError
         from kds.simulation import simulate_batch
         out = []
@@ -92,7 +92,7 @@ def test_the_known_aborts_are_refused_with_their_size() -> None:
         attempt("Tracks.sample", lambda: tracks.core.sample([0.0], 0.0, 0.05, 10**12))
         attempt("grid tracks", lambda: road.Tracks.synthesize("C", 1, period_m=3.5e7))
         attempt("det grid", lambda: v.modes("det", grid=10**6))
-        attempt("many seeds", lambda: kds.ride.rms_acceleration(v, "C", 90.0, method="time",
+        attempt("many seeds", lambda: ride.rms_acceleration(v, "C", 90.0, method="time",
                                                                  seeds=10**12))
         """
     )
@@ -184,7 +184,7 @@ def test_parallel_and_modal_requests_are_checked(vkds: kds.Vehicle) -> None:
     with pytest.raises(MemoryLimitError, match="batch trajectories"):
         simulate_batch([(vkds, scenarios.fishhook())] * 2, t_end=1.0, threads=1)
     kds.set_memory_limit(None)
-    assert modal.landscape(vkds, 30.0, n=16, threads=1).values.shape == (16, 16)
+    assert modal.landscape(vkds, 30.0, n=16, threads=1).log_abs_det.shape == (16, 16)
 
 
 HUGE = 10**400
