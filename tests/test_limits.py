@@ -38,8 +38,9 @@ def vkds() -> kds.Vehicle:
 
 def run_child(code: str, env: dict[str, str] | None = None) -> list[dict[str, object]]:
     """Run `code` (which appends result dicts to `out`) in a child; its results."""
-    script = textwrap.dedent(
-        """
+    script = (
+        textwrap.dedent(
+            """
         import json
         import kds
         from kds import _core, ride, road, scenarios
@@ -56,7 +57,10 @@ def run_child(code: str, env: dict[str, str] | None = None) -> list[dict[str, ob
                             "what": getattr(exc, "what", None)})
         v = kds.Vehicle.paper()
         """
-    ) + textwrap.dedent(code) + "\nprint(json.dumps(out))\n"
+        )
+        + textwrap.dedent(code)
+        + "\nprint(json.dumps(out))\n"
+    )
     done = subprocess.run(
         [sys.executable, "-c", script],
         capture_output=True,
@@ -203,8 +207,10 @@ HUGE = 10**400
         ("seeds", lambda v: _core.ride_monte_carlo(v.core, road.at_speed("C", 90), [2**64])),
         ("n_samples", lambda v: road.Tracks.synthesize("C", 1).evaluate(0.0, 0.1, HUGE)),
         ("seed", lambda v: _core.road_tracks(road.spectrum("C").core, road.BAND, 2**64)),
-        ("components", lambda v: _core.road_tracks(road.spectrum("C").core, road.BAND, 1,
-                                                   components=2.5)),
+        (
+            "components",
+            lambda v: _core.road_tracks(road.spectrum("C").core, road.BAND, 1, components=2.5),
+        ),
         ("bytes_each", lambda v: _core.reserve("x", 1.0, HUGE)),
     ],
 )

@@ -109,9 +109,8 @@ mod tests {
         let mc = || monte_carlo_rms(&sys, &road, Weighting::Wk, &opts, &[1, 2, 3], Some(2));
         assert_eq!(under_a_set_token(mc), Err(KdsError::Interrupted));
         let modal = ModalSystem::new(&model, Lines::Lumped);
-        let land = || {
-            crate::parallel::in_pool(Some(2), || Landscape::log_abs_det(&modal, 30.0, 64))?
-        };
+        let land =
+            || crate::parallel::in_pool(Some(2), || Landscape::log_abs_det(&modal, 30.0, 64))?;
         assert!(matches!(
             under_a_set_token(land),
             Err(KdsError::Interrupted)

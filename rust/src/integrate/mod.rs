@@ -677,6 +677,24 @@ mod tests {
     }
 
     #[test]
+    fn a_huge_run_is_refused_with_its_true_size_before_allocating() {
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 1e300, 1e-3);
+        o.dt = Some(1e-4);
+        match simulate(&vkds(), &InputSignal::zero(0.0, 1.0).unwrap(), &o) {
+            Err(KdsError::TooLarge { what, bytes, .. }) => {
+                assert_eq!(what, "trajectory samples");
+                assert!(bytes >= 1e303 * 8.0 * 75.0, "{bytes:e}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // The step count is the float one, not a saturated usize.
+        let err = fixed_step_grid(1e300, 1e-4, 1e-3, 1000)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("1.0000e304 steps needed"), "{err}");
+    }
+
+    #[test]
     fn options_are_checked_by_name() {
         let mut o = SimOptions::new(Method::Exact, Dynamics::Nonlinear, 1.0, 1e-3);
         assert!(o

@@ -156,7 +156,10 @@ pub(crate) fn interruptible<R: Send>(
 /// an int that does not fit (`max_steps=10**400`) is refused by name, never with PyO3's bare
 /// `TypeError`/`OverflowError`. Python and NumPy integers are accepted (`__index__`).
 pub(crate) fn count_arg(what: &str, obj: &Bound<'_, PyAny>, lo: u64, hi: u64) -> PyResult<u64> {
-    let shown = || obj.repr().map_or_else(|_| "?".to_string(), |r| r.to_string());
+    let shown = || {
+        obj.repr()
+            .map_or_else(|_| "?".to_string(), |r| r.to_string())
+    };
     let not_integer = || {
         to_pyerr(KdsError::invalid_input(
             what,

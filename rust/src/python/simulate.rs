@@ -381,12 +381,22 @@ impl PyTrajectory {
     /// Absolute states, one row per sample (pressures in Pa absolute).
     #[getter]
     fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, "trajectory states", &self.inner.states, self.inner.n_states)
+        rows(
+            py,
+            "trajectory states",
+            &self.inner.states,
+            self.inner.n_states,
+        )
     }
     /// ẋ at the samples.
     #[getter]
     fn derivatives<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, "trajectory derivatives", &self.inner.derivatives, self.inner.n_states)
+        rows(
+            py,
+            "trajectory derivatives",
+            &self.inner.derivatives,
+            self.inner.n_states,
+        )
     }
     /// u = [z_gA, z_gB, z_gC, z_gD, M_x] at the samples (m, N m).
     #[getter]
@@ -396,7 +406,12 @@ impl PyTrajectory {
     /// Derivative of the input interpolant at the samples (m/s, N m/s).
     #[getter]
     fn input_rates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, "trajectory input rates", &self.inner.input_rates, N_INPUTS)
+        rows(
+            py,
+            "trajectory input rates",
+            &self.inner.input_rates,
+            N_INPUTS,
+        )
     }
     #[getter]
     fn state_names(&self) -> Vec<String> {
@@ -409,7 +424,8 @@ impl PyTrajectory {
         let Some(e) = &self.inner.energy else {
             return Ok(None);
         };
-        crate::limits::reserve("energy series", 4.0 * e.stored.len() as f64, 8).map_err(to_pyerr)?;
+        crate::limits::reserve("energy series", 4.0 * e.stored.len() as f64, 8)
+            .map_err(to_pyerr)?;
         let d = PyDict::new(py);
         d.set_item("stored", PyArray1::from_slice(py, &e.stored))?;
         d.set_item("work_input", PyArray1::from_slice(py, &e.work_input))?;

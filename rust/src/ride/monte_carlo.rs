@@ -169,7 +169,12 @@ pub fn seed_bytes(road: &Road, opts: &MonteCarlo) -> f64 {
 }
 
 /// Refuse a Monte Carlo whose seeds running at once (one per thread) exceed the memory limit.
-fn reserve_seeds(road: &Road, opts: &MonteCarlo, seeds: usize, threads: Option<usize>) -> Result<()> {
+fn reserve_seeds(
+    road: &Road,
+    opts: &MonteCarlo,
+    seeds: usize,
+    threads: Option<usize>,
+) -> Result<()> {
     let at_once = crate::parallel::thread_count(threads)?.min(seeds.max(1));
     let bytes = at_once as f64 * seed_bytes(road, opts) + 8.0 * seeds as f64;
     crate::limits::reserve("Monte-Carlo seeds running at once", bytes, 1)?;

@@ -316,7 +316,12 @@ impl RideStepper {
     }
 
     /// Mean square of the output over a run (see [`mean_square`]), in the accepted form.
-    pub fn mean_square(&self, z: &[Vec<f64>; 4], n_warm: usize, n_rec: usize) -> crate::Result<f64> {
+    pub fn mean_square(
+        &self,
+        z: &[Vec<f64>; 4],
+        n_warm: usize,
+        n_rec: usize,
+    ) -> crate::Result<f64> {
         match &self.modal {
             Some(modal) => mean_square(modal, z, n_warm, n_rec),
             None => mean_square(&self.dense, z, n_warm, n_rec),
