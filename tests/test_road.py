@@ -43,20 +43,87 @@ def test_class_table_and_paper_names():
     assert road.spectrum("c")(0.1) == pytest.approx(256e-6)
 
 
-@pytest.mark.parametrize("road_class", ["A", "C", "rough"])
-def test_synthesized_psd_matches_iso_8608_across_the_band(road_class):
-    # Welch PSD averaged over 6 seeds, integrated over octaves 0.0125–2.8 cycles/m: each
-    # octave's power within 10 % of the ISO 8608 integral (the Welch bins are 0.0049 cycles/m).
-    spec = road.spectrum(road_class)
-    dx, length = 0.1, 2000.0
+def test_synthesized_psd_matches_iso_8608_across_the_band():
+    # The default road. Welch PSD averaged over 6 seeds, integrated over octaves 0.0125–2.8
+    # cycles/m: each octave's power within 10 % of the ISO 8608 integral (the Welch bins are
+    # 0.0029 cycles/m). Other classes are this road scaled (next test).
+    spec = road.spectrum("C")
+    dx, length = 0.17, 2000.0
     psd = 0
     for seed in range(6):
-        z = road.iso8608(road_class, length, dx, seed)
+        z = road.iso8608("C", length, dx, seed)
         n, p = welch(z, fs=1 / dx, nperseg=2048)
         psd = psd + p / 6
     edges = np.append(0.0125 * 2.0 ** np.arange(8), 2.8)
     ratio = octave_power(n, psd, edges) / exact_power(spec, edges)
     assert np.all(np.abs(ratio - 1) < 0.10), ratio
+
+
+def test_every_class_is_one_road_scaled():
+    # The random draws do not depend on the class: class k's road is sqrt(4^k / 4^2) times the
+    # class-C road of the same seed, so the C spectrum test covers A..H.
+    c = road.iso8608("C", 200.0, 0.1, seed=21)
+    for k, cls in enumerate("ABCDEFGH"):
+        z = road.iso8608(cls, 200.0, 0.1, seed=21)
+        np.testing.assert_allclose(z, c * 2.0 ** (k - 2), rtol=0, atol=1e-12 * np.abs(z).max())
+
+
+def test_one_road_far_longer_than_its_resolution_keeps_the_iso_spectrum():
+    # 1024 cosines on the default band: bins of 1/363 m. A single 8 km road (22 times that)
+    # still has each octave's power within 8 % of ISO 8608 and no line at the bin spacing.
+    spec = road.spectrum("C")
+    dx = 0.17
+    z = road.iso8608("C", 8000.0, dx, seed=4, n_components=1024)
+    n, p = welch(z, fs=1 / dx, nperseg=2048)
+    edges = np.append(0.0125 * 2.0 ** np.arange(8), 2.8)
+    ratio = octave_power(n, p, edges) / exact_power(spec, edges)
+    assert np.all(np.abs(ratio - 1) < 0.08), ratio
+    assert np.var(z) == pytest.approx(spec.core.integral(*road.BAND), rel=0.08)
+
+
+def test_a_road_does_not_repeat_after_one_over_its_bin_width():
+    # A fixed spacing Δn would make the road periodic with period 1/Δn; the jitter of each
+    # frequency in its bin prevents it. Slopes (nearly white, so many independent values) at x
+    # and x + 1/Δn are uncorrelated (std ≈ 0.02 here); the grid road of that period repeats.
+    comps = 1024
+    period = comps / (road.BAND[1] - road.BAND[0])  # 363 m
+    jittered = road.Tracks.synthesize("C", 8, n_components=comps)
+    grid = road.Tracks.synthesize("C", 8, period_m=period)
+    r = []
+    for tracks in (jittered, grid):
+        here = tracks.evaluate(0.0, 0.17, 6000)
+        there = tracks.evaluate(period, 0.17, 6000)
+        r.append([np.corrcoef(np.diff(here[:, i]), np.diff(there[:, i]))[0, 1] for i in (0, 1)])
+    assert np.all(np.abs(r[0]) < 0.1), r[0]
+    np.testing.assert_allclose(r[1], 1.0, atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "road_class, seed, band, dx",
+    [
+        ("C", 7, None, 0.17),  # the case: 67 mm apart before
+        ("A", 0, (0.011, 0.5), 1.0),
+        ("H", 2**64 - 1, (0.05, 0.3), 1.5),
+    ],
+)
+def test_lengthening_a_road_keeps_its_beginning(road_class, seed, band, dx):
+    long = road.iso8608(road_class, 5000.0, dx, seed, band=band)
+    for length in (1000.0, 2345.6):
+        short = road.iso8608(road_class, length, dx, seed, band=band)
+        np.testing.assert_allclose(short, long[: len(short)], rtol=0, atol=1e-12)
+    assert np.std(long) > 1e-4  # a real road, not zeros
+
+
+@pytest.mark.parametrize("road_class, seed, coherence", [("B", 3, None), ("D", 11, "default")])
+def test_lengthening_the_wheel_inputs_keeps_all_four(road_class, seed, coherence):
+    # Both tracks and the delayed rear wheels, independent or coherent right track: 1000 m and
+    # 5000 m at 90 km/h (a narrow band, so that 1 m samples resolve it).
+    args = (WHEELBASE, road_class, 90.0)
+    kw = {"band": (0.011, 0.5), "coherence": coherence}
+    long = road.wheel_inputs(*args, 200.0, 0.04, seed, **kw)
+    short = road.wheel_inputs(*args, 40.0, 0.04, seed, **kw)
+    np.testing.assert_allclose(short.z, long.z[: len(short.t)], rtol=0, atol=1e-12)
+    assert np.all(np.std(long.z, axis=0) > 1e-4)
 
 
 def test_variance_is_the_band_integral():
@@ -84,7 +151,7 @@ def test_rear_wheels_see_the_front_track_delayed_exactly():
     veh = kds.Vehicle.paper()
     speed = 63.7  # km/h: the delay is not a whole number of steps
     dt = 0.0013
-    inputs = road.wheel_inputs(veh, "C", speed, 3.0, dt, seed=4)
+    inputs = road.wheel_inputs(veh, "C", speed, 3.0, dt, seed=4, n_components=1024)
     v = speed / 3.6
     assert inputs.delay == pytest.approx(WHEELBASE / v, rel=1e-15)
     assert (inputs.delay / dt) % 1 > 0.05
@@ -100,7 +167,7 @@ def test_rear_wheels_see_the_front_track_delayed_exactly():
 def test_with_a_whole_step_delay_rear_equals_shifted_front():
     # v = 25 m/s, dt = (a + b)/v / 139: the rear input is the front input 139 samples earlier.
     dt = WHEELBASE / 25.0 / 139
-    inputs = road.wheel_inputs(WHEELBASE, "D", 90.0, 2.0, dt, seed=9)
+    inputs = road.wheel_inputs(WHEELBASE, "D", 90.0, 2.0, dt, seed=9, n_components=1024)
     np.testing.assert_allclose(inputs.z[139:, 2], inputs.z[:-139, 0], atol=1e-11)
     np.testing.assert_allclose(inputs.z[139:, 3], inputs.z[:-139, 1], atol=1e-11)
 
@@ -113,25 +180,27 @@ def test_grid_tracks_are_periodic_and_on_the_grid():
 
 
 def test_same_seed_same_road_and_different_seeds_independent():
-    a = road.iso8608("C", 2000.0, 0.1, seed=12)
-    b = road.iso8608("C", 2000.0, 0.1, seed=12)
-    c = road.iso8608("C", 2000.0, 0.1, seed=13)
-    np.testing.assert_array_equal(a, b)
-    # Slopes are nearly white (G_slope ∝ n² G_d = const): 20 000 nearly independent samples,
-    # so the correlation of independent roads has a standard deviation of ~0.007.
-    r = np.corrcoef(np.diff(a), np.diff(c))[0, 1]
-    assert abs(r) < 0.05
-    tracks = road.wheel_inputs(WHEELBASE, "C", 72.0, 100.0, 0.005, seed=12)
-    r_lr = np.corrcoef(np.diff(tracks.z[:, 0]), np.diff(tracks.z[:, 1]))[0, 1]
-    assert abs(r_lr) < 0.05
+    a = road.iso8608("C", 300.0, 0.17, seed=12)
+    np.testing.assert_array_equal(a, road.iso8608("C", 300.0, 0.17, seed=12))
+    # Slopes are nearly white (G_slope ∝ n² G_d = const): 11 800 nearly independent samples,
+    # so the correlation of independent roads has a standard deviation of ~0.01.
+    seed_12 = road.Tracks.synthesize("C", 12).evaluate(0.0, 0.17, 11800)
+    seed_13 = road.Tracks.synthesize("C", 13).evaluate(0.0, 0.17, 11800, [0.0])
+    np.testing.assert_array_equal(seed_12[: len(a), 0], a)
+    slopes = np.diff(np.column_stack([seed_12, seed_13]), axis=0)
+    r = np.corrcoef(slopes.T)
+    assert abs(r[0, 2]) < 0.05  # left tracks of two seeds
+    assert abs(r[0, 1]) < 0.05  # left and right of one seed
 
 
 def test_full_coherence_makes_both_tracks_equal_and_zero_makes_them_uncorrelated():
     same = road.wheel_inputs(
-        WHEELBASE, "C", 60.0, 20.0, 0.002, seed=1, coherence=lambda n: np.ones_like(n)
+        WHEELBASE, "C", 60.0, 20.0, 0.01, seed=1, coherence=lambda n: np.ones_like(n)
     )
     np.testing.assert_allclose(same.z[:, 0], same.z[:, 1], atol=1e-12)
-    none = road.wheel_inputs(WHEELBASE, "C", 60.0, 100.0, 0.002, seed=1, coherence=lambda n: 0 * n)
+    none = road.wheel_inputs(
+        WHEELBASE, "C", 60.0, 100.0, 0.01, seed=1, coherence=lambda n: 0 * n, n_components=2048
+    )
     r = np.corrcoef(np.diff(none.z[:, 0]), np.diff(none.z[:, 1]))[0, 1]
     assert abs(r) < 0.05
 
@@ -249,12 +318,13 @@ def test_constants_come_from_the_core():
     assert list(road.CLASSES) == list("ABCDEFGH")
     assert road.BAND == _core.ROAD_BAND == (0.011, 2.83)
     assert road.N0 == _core.ROAD_N0 == 0.1
-    lo, hi = _core.ROAD_COMPONENT_RANGE
-    assert (lo, hi) == (1024, 16384)
-    # One cosine per 1/L of band, clamped.
-    assert _core.road_default_components(road.BAND, 10.0) == lo
-    assert _core.road_default_components(road.BAND, 1e7) == hi
-    assert _core.road_default_components((0.5, 1.5), 3000.0) == 3000
+    assert road.DEFAULT_COMPONENTS == _core.ROAD_DEFAULT_COMPONENTS == 16384
+    # Whatever the length, a road is its seed's default tracks.
+    tracks = road.Tracks.synthesize("C", 5)
+    assert len(tracks.freq_left) == len(tracks.freq_right) == road.DEFAULT_COMPONENTS
+    for length in (10.0, 300.0):
+        z = road.iso8608("C", length, 0.1, 5)
+        np.testing.assert_array_equal(z, tracks.evaluate(0.0, 0.1, len(z), [0.0])[:, 0])
 
 
 def test_tracks_pickle_and_evaluate_the_same():

@@ -35,7 +35,7 @@ __all__ = [
     "ROAD_BAND",
     "ROAD_CLASSES",
     "ROAD_COMPONENT_LIMIT",
-    "ROAD_COMPONENT_RANGE",
+    "ROAD_DEFAULT_COMPONENTS",
     "ROAD_N0",
     "ROAD_WAVINESS",
     "Road",
@@ -69,7 +69,6 @@ __all__ = [
     "ride_slowest_decay_time",
     "ride_spectral_rms",
     "rk4_limit",
-    "road_default_components",
     "road_tracks",
     "set_memory_limit",
     "simulate_batch",
@@ -233,7 +232,7 @@ ROAD_CLASSES: dict[str, float]
 ROAD_N0: float
 ROAD_BAND: tuple[float, float]
 ROAD_WAVINESS: float
-ROAD_COMPONENT_RANGE: tuple[int, int]
+ROAD_DEFAULT_COMPONENTS: int
 ROAD_COMPONENT_LIMIT: int
 RIDE_DEFAULT_DT: float
 RIDE_DEFAULT_DURATION: float
@@ -320,7 +319,6 @@ def road_tracks(
     coherence: _Coherence = None,
     period: float | None = None,
 ) -> Tracks: ...
-def road_default_components(band: tuple[float, float], length: float) -> int: ...
 def weighting_response(name: str, f: _F64) -> _C128: ...
 def weighting_sections(name: str) -> list[tuple[list[float], list[float]]]: ...
 def ride_spectral_rms(

@@ -9,6 +9,17 @@ exact spectral integral, and the profile never repeats. Random numbers are xoshi
 by SplitMix64: a seed gives the same road on every platform; the left and right tracks are
 independent streams of it.
 
+Roads are prefix-stable: the number of cosines (:data:`DEFAULT_COMPONENTS`, or
+``n_components``) does not depend on the length, so the height at a given x depends only on
+the class, the seed, the band, the coherence and ``n_components`` — never on ``length_m`` or
+``duration_s``. A study that lengthens its roads keeps their beginning, sample for sample (a
+5 km road starts with the 1 km road of the same seed). There is no length limit beyond memory:
+the bins of width ``Δn = (n_hi − n_lo) / n_components`` set the spectral resolution
+(``1 / Δn`` = 5.8 km on the default band), not a period, because every frequency is jittered
+in its bin, so a longer road does not repeat itself. (The Monte-Carlo ride method draws its own
+periodic roads on the FFT grid of each run, ``Tracks.synthesize(..., period_m=...)``: those
+follow the run's length.)
+
 Because a sum of cosines can be evaluated anywhere, each rear wheel sees its front wheel's
 track at ``x − (a + b)`` exactly, whatever the speed and time step.
 
@@ -43,6 +54,7 @@ if TYPE_CHECKING:
 __all__ = [
     "BAND",
     "CLASSES",
+    "DEFAULT_COMPONENTS",
     "N0",
     "PAPER_NAMES",
     "RoadSpectrum",
@@ -77,6 +89,8 @@ PAPER_NAMES: dict[str, str] = {
 N0: float = _core.ROAD_N0
 #: Default spatial band (cycles/m), MODEL.md §6.
 BAND: tuple[float, float] = _core.ROAD_BAND
+#: Cosines per track unless ``n_components`` says otherwise; fixed, so roads are prefix-stable.
+DEFAULT_COMPONENTS: int = _core.ROAD_DEFAULT_COMPONENTS
 #: Points on which a coherence function is tabulated for the core (which interpolates).
 _COHERENCE_POINTS = 2049
 
@@ -279,7 +293,7 @@ class Tracks:
         seed: int,
         *,
         band: tuple[float, float] | None = None,
-        n_components: int = _core.ROAD_COMPONENT_RANGE[0],
+        n_components: int = DEFAULT_COMPONENTS,
         coherence: Coherence = None,
         period_m: float | None = None,
     ) -> Tracks:
@@ -346,7 +360,8 @@ def iso8608(
     band : (float, float), optional
         Spatial band (cycles/m), default 0.011–2.83.
     n_components : int, optional
-        Cosines in the sum; default one per 1/length of band, within 1024..16384.
+        Cosines in the sum (default :data:`DEFAULT_COMPONENTS`). It, not the length, fixes the
+        road, so a longer profile of the same seed begins with this one.
 
     Returns
     -------
@@ -373,7 +388,7 @@ def iso8608(
             f"{dx} m does not resolve the band's upper limit {lohi[1]} cycles/m "
             f"(needs dx <= {1 / (2 * lohi[1]):.4g} m)",
         )
-    comps = _core.road_default_components(lohi, length) if n_components is None else n_components
+    comps = DEFAULT_COMPONENTS if n_components is None else n_components
     tracks = Tracks.synthesize(road_class, seed, band=lohi, n_components=comps)
     return tracks.evaluate(0.0, dx, n, [0.0])[:, 0]
 
@@ -461,7 +476,8 @@ def wheel_inputs(
     band : (float, float), optional
         Spatial band, cycles/m.
     n_components : int, optional
-        Cosines per track (default: one per 1/L of band for the travelled length L, 1024..16384).
+        Cosines per track (default :data:`DEFAULT_COMPONENTS`, whatever the duration, so a longer
+        record of the same seed begins with this one).
     coherence : None, "default" or callable, optional
         Left/right coherence γ(n) (n in cycles/m): ``z_R = γ z_L + sqrt(1 − γ²) z_indep`` per
         component. None: independent tracks. "default": :func:`default_coherence`.
@@ -481,9 +497,7 @@ def wheel_inputs(
             "duration_s", f"too short: {duration} s gives fewer than 2 samples at dt = {dt} s"
         )
     wb = _wheelbase(vehicle)
-    comps = (
-        _core.road_default_components(lohi, v * duration) if n_components is None else n_components
-    )
+    comps = DEFAULT_COMPONENTS if n_components is None else n_components
     tracks = Tracks.synthesize(road_class, seed, band=lohi, n_components=comps, coherence=coherence)
     z = tracks.evaluate(0.0, v * dt, n, [0.0, 0.0, wb, wb])
     spec = tracks.spectrum

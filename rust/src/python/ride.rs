@@ -11,7 +11,7 @@ use crate::ride::{
 };
 use crate::road::{
     class_gd0, grid_tracks, tracks, CoherenceTable, Road, Sampler, SpatialPsd, Synthesis, Track,
-    BAND, CLASSES, COMPONENT_LIMIT, ISO_WAVINESS, MAX_COMPONENTS, MIN_COMPONENTS, N0,
+    BAND, CLASSES, COMPONENT_LIMIT, DEFAULT_COMPONENTS, ISO_WAVINESS, N0,
 };
 use num_complex::Complex64;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
@@ -434,7 +434,7 @@ impl PyTracks {
 /// on equal bins of the band; with it, the grid m / period (cycles/m) of the band (the tracks
 /// of the Monte Carlo). The right track shares the left's frequencies only with a coherence.
 #[pyfunction]
-#[pyo3(signature = (spectrum, band, seed, *, components=MIN_COMPONENTS, coherence=None, period=None))]
+#[pyo3(signature = (spectrum, band, seed, *, components=DEFAULT_COMPONENTS, coherence=None, period=None))]
 fn road_tracks(
     py: Python<'_>,
     spectrum: &PyRoadSpectrum,
@@ -460,13 +460,6 @@ fn road_tracks(
         None => tracks(&psd, &syn, seed, coh.as_ref()),
     });
     Ok(PyTracks { left, right })
-}
-
-/// The default number of cosines per track for a profile of `length` m: one per 1/length of
-/// band, clamped to `ROAD_COMPONENT_RANGE`.
-#[pyfunction]
-fn road_default_components(band: (f64, f64), length: f64) -> usize {
-    Synthesis::default_components(band, length)
 }
 
 fn weighting_of(name: Option<&str>) -> PyResult<Weighting> {
@@ -575,7 +568,7 @@ fn add_constants(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ROAD_N0", N0)?;
     m.add("ROAD_BAND", BAND)?;
     m.add("ROAD_WAVINESS", ISO_WAVINESS)?;
-    m.add("ROAD_COMPONENT_RANGE", (MIN_COMPONENTS, MAX_COMPONENTS))?;
+    m.add("ROAD_DEFAULT_COMPONENTS", DEFAULT_COMPONENTS)?;
     m.add("ROAD_COMPONENT_LIMIT", COMPONENT_LIMIT)?;
     m.add("RIDE_DEFAULT_DT", DEFAULT_DT)?;
     m.add("RIDE_DEFAULT_DURATION", DEFAULT_DURATION)?;
@@ -592,7 +585,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyMonteCarloOptions>()?;
     m.add_class::<PyTracks>()?;
     m.add_function(wrap_pyfunction!(road_tracks, m)?)?;
-    m.add_function(wrap_pyfunction!(road_default_components, m)?)?;
     m.add_function(wrap_pyfunction!(weighting_response, m)?)?;
     m.add_function(wrap_pyfunction!(weighting_sections, m)?)?;
     m.add_function(wrap_pyfunction!(ride_spectral_rms, m)?)?;

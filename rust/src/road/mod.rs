@@ -8,13 +8,20 @@
 //! dn for any F, so every second-order statistic of a response (mean square of a filtered
 //! track) is an unbiased estimate of the exact spectral integral, and the profile never repeats.
 //!
+//! Prefix-stable: N (default [`DEFAULT_COMPONENTS`]) and so the bins and the random draws
+//! depend on the band and the seed only, never on how long a profile is sampled, so a road of
+//! 5 km begins with the road of 1 km of the same seed, sample for sample. Δn = (n_hi − n_lo) / N
+//! is the spectral resolution (5.8 km on the default band); it is not a period, thanks to the
+//! jitter, so any length is allowed.
+//!
 //! A sum of cosines can be evaluated at any x, so the rear wheel's input is the front track at
 //! x − (a + b) exactly (a phase factor per component), not a shifted sample sequence.
 //!
 //! For long Monte-Carlo runs, `grid_tracks` puts the cosines on the grid n_m = m / period
 //! instead (cell-integrated amplitudes, no jitter, period ≥ the run so nothing repeats), and
 //! `sample_fft_pair` samples two such tracks at any offsets with one inverse FFT — exact at the
-//! samples, ~10× cheaper than the recurrence of `Sampler`.
+//! samples, ~10× cheaper than the recurrence of `Sampler`. Those roads are the run's own: their
+//! grid, so their values, follow the run's length (they are not prefix-stable).
 //!
 //! Random numbers: xoshiro256++ (Blackman & Vigna 2019) seeded by SplitMix64 from the user's
 //! seed, hand-written (30 lines) so that a seed gives the same road on every platform and every
@@ -36,8 +43,7 @@ pub use spectrum::{
     N0,
 };
 pub use synthesis::{
-    check_band, grid_tracks, tracks, Synthesis, Track, COMPONENT_LIMIT, MAX_COMPONENTS,
-    MIN_COMPONENTS,
+    check_band, grid_tracks, tracks, Synthesis, Track, COMPONENT_LIMIT, DEFAULT_COMPONENTS,
 };
 
 use crate::error::{KdsError, Result};

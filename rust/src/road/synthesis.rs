@@ -7,11 +7,13 @@ use crate::error::{KdsError, Result};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
-/// Default component counts are clamped to [MIN_COMPONENTS, MAX_COMPONENTS].
-pub const MIN_COMPONENTS: usize = 1024;
-/// See [`MIN_COMPONENTS`].
-pub const MAX_COMPONENTS: usize = 16384;
-/// The most cosines a track may have (a bound on memory, far above any default).
+/// Cosines per track unless the caller asks otherwise. A fixed number, not one that grows with
+/// the profile's length, so that lengthening a road leaves its beginning unchanged (the bins,
+/// and so every random draw, are those of the band alone). The bins are (n_hi − n_lo) / 16384
+/// wide: 1.7e-4 cycles/m, 1 / (5.8 km), on the default band. That is the spectral resolution,
+/// not a period: each frequency is jittered within its bin, so no length repeats.
+pub const DEFAULT_COMPONENTS: usize = 16384;
+/// The most cosines a track may have (a bound on memory, far above the default).
 pub const COMPONENT_LIMIT: usize = 1 << 22;
 
 /// Refuse a band unless 0 < n_lo < n_hi, both finite (cycles/m).
@@ -47,18 +49,6 @@ impl Synthesis {
             ));
         }
         Ok(Synthesis { band, components })
-    }
-
-    /// Default count: one cosine per 1/L of band for a profile of length L (m), so it does not
-    /// repeat within L, at least [`MIN_COMPONENTS`] and at most [`MAX_COMPONENTS`].
-    pub fn default_components(band: (f64, f64), length: f64) -> usize {
-        let n = ((band.1 - band.0) * length).ceil();
-        if n.is_finite() && n >= 0.0 {
-            // Saturating float-to-int conversion, then the clamp.
-            (n as usize).clamp(MIN_COMPONENTS, MAX_COMPONENTS)
-        } else {
-            MIN_COMPONENTS
-        }
     }
 }
 
@@ -222,12 +212,5 @@ mod tests {
         for x in [0.0, 1.7, 33.3] {
             assert!((l.eval(x) - r.eval(x)).abs() < 1e-15);
         }
-    }
-
-    #[test]
-    fn default_components_follow_the_band_and_clamp() {
-        assert_eq!(Synthesis::default_components(BAND, 10.0), MIN_COMPONENTS);
-        assert_eq!(Synthesis::default_components(BAND, 1e9), MAX_COMPONENTS);
-        assert_eq!(Synthesis::default_components((0.0, 1.0), 2000.5), 2001);
     }
 }
