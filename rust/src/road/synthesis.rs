@@ -191,16 +191,20 @@ mod tests {
 
     #[test]
     fn variance_equals_the_band_integral_of_the_psd() {
-        // Σ|c|²/2 over the band vs ∫ G_d dn = G0 n0² (1/lo − 1/hi) for w = 2.
+        // Σ|c|²/2 over the band vs ∫ G_d dn = G0 n0² (1/lo − 1/hi) for w = 2: for every seed of
+        // the default synthesis (the jitter only moves each bin's sample point), so every
+        // default road has its class's RMS.
         let psd = SpatialPsd::iso('C').unwrap();
-        let syn = Synthesis::new(BAND, 4096).unwrap();
-        let mut mean = 0.0;
+        let syn = Synthesis::new(BAND, DEFAULT_COMPONENTS).unwrap();
+        let exact = psd.gd0 * N0 * N0 * (1.0 / BAND.0 - 1.0 / BAND.1);
         for seed in 0..20 {
             let t = Track::synthesize(&psd, &syn, &mut Rng::new(seed));
-            mean += t.amp.iter().map(|c| c.norm_sqr() / 2.0).sum::<f64>() / 20.0;
+            let var = t.amp.iter().map(|c| c.norm_sqr() / 2.0).sum::<f64>();
+            assert!(
+                (var / exact - 1.0).abs() < 0.01,
+                "seed {seed}: {var} vs {exact}"
+            );
         }
-        let exact = psd.gd0 * N0 * N0 * (1.0 / BAND.0 - 1.0 / BAND.1);
-        assert!((mean / exact - 1.0).abs() < 0.02, "{mean} vs {exact}");
     }
 
     #[test]
