@@ -7,11 +7,13 @@ use crate::error::{KdsError, Result};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
-/// Default component counts are clamped to [MIN_COMPONENTS, MAX_COMPONENTS].
-pub const MIN_COMPONENTS: usize = 1024;
-/// See [`MIN_COMPONENTS`].
-pub const MAX_COMPONENTS: usize = 16384;
-/// The most cosines a track may have (a bound on memory, far above any default).
+/// Cosines per track unless the caller asks otherwise. A fixed number, not one that grows with
+/// the profile's length, so that lengthening a road leaves its beginning unchanged (the bins,
+/// and so every random draw, are those of the band alone). The bins are (n_hi − n_lo) / 16384
+/// wide: 1.7e-4 cycles/m, 1 / (5.8 km), on the default band. That is the spectral resolution,
+/// not a period: each frequency is jittered within its bin, so no length repeats.
+pub const DEFAULT_COMPONENTS: usize = 16384;
+/// The most cosines a track may have (a bound on memory, far above the default).
 pub const COMPONENT_LIMIT: usize = 1 << 22;
 
 /// Refuse a band unless 0 < n_lo < n_hi, both finite (cycles/m).
@@ -47,18 +49,6 @@ impl Synthesis {
             ));
         }
         Ok(Synthesis { band, components })
-    }
-
-    /// Default count: one cosine per 1/L of band for a profile of length L (m), so it does not
-    /// repeat within L, at least [`MIN_COMPONENTS`] and at most [`MAX_COMPONENTS`].
-    pub fn default_components(band: (f64, f64), length: f64) -> usize {
-        let n = ((band.1 - band.0) * length).ceil();
-        if n.is_finite() && n >= 0.0 {
-            // Saturating float-to-int conversion, then the clamp.
-            (n as usize).clamp(MIN_COMPONENTS, MAX_COMPONENTS)
-        } else {
-            MIN_COMPONENTS
-        }
     }
 }
 
@@ -201,16 +191,20 @@ mod tests {
 
     #[test]
     fn variance_equals_the_band_integral_of_the_psd() {
-        // Σ|c|²/2 over the band vs ∫ G_d dn = G0 n0² (1/lo − 1/hi) for w = 2.
+        // Σ|c|²/2 over the band vs ∫ G_d dn = G0 n0² (1/lo − 1/hi) for w = 2: for every seed of
+        // the default synthesis (the jitter only moves each bin's sample point), so every
+        // default road has its class's RMS.
         let psd = SpatialPsd::iso('C').unwrap();
-        let syn = Synthesis::new(BAND, 4096).unwrap();
-        let mut mean = 0.0;
+        let syn = Synthesis::new(BAND, DEFAULT_COMPONENTS).unwrap();
+        let exact = psd.gd0 * N0 * N0 * (1.0 / BAND.0 - 1.0 / BAND.1);
         for seed in 0..20 {
             let t = Track::synthesize(&psd, &syn, &mut Rng::new(seed));
-            mean += t.amp.iter().map(|c| c.norm_sqr() / 2.0).sum::<f64>() / 20.0;
+            let var = t.amp.iter().map(|c| c.norm_sqr() / 2.0).sum::<f64>();
+            assert!(
+                (var / exact - 1.0).abs() < 0.01,
+                "seed {seed}: {var} vs {exact}"
+            );
         }
-        let exact = psd.gd0 * N0 * N0 * (1.0 / BAND.0 - 1.0 / BAND.1);
-        assert!((mean / exact - 1.0).abs() < 0.02, "{mean} vs {exact}");
     }
 
     #[test]
@@ -222,12 +216,5 @@ mod tests {
         for x in [0.0, 1.7, 33.3] {
             assert!((l.eval(x) - r.eval(x)).abs() < 1e-15);
         }
-    }
-
-    #[test]
-    fn default_components_follow_the_band_and_clamp() {
-        assert_eq!(Synthesis::default_components(BAND, 10.0), MIN_COMPONENTS);
-        assert_eq!(Synthesis::default_components(BAND, 1e9), MAX_COMPONENTS);
-        assert_eq!(Synthesis::default_components((0.0, 1.0), 2000.5), 2001);
     }
 }
