@@ -25,6 +25,7 @@ __all__ = [
     "nonnegative",
     "positive",
     "real",
+    "reserve",
     "seed",
     "seeds",
     "threads",
@@ -48,11 +49,22 @@ def real(value: Any) -> float:
     range; else ``ValueError`` whose message is the reason, for the caller to raise as its own
     error class (parameters and arguments are reported differently)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"must be a real number, got {value!r}")
+        raise ValueError(f"must be a real number, got {_shown(value)}")
     try:
         return float(value)
     except OverflowError:
-        raise ValueError(f"is too large for a float, got {value!r}") from None
+        raise ValueError(f"is too large for a float, got {_shown(value)}") from None
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``, shortened: a 400-digit integer is shown by its size, a long string cut."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        # By its bit length: str() of a 5000-digit integer raises in Python >= 3.11.
+        bits = abs(int(value)).bit_length()
+        if bits > 64:
+            return f"an integer of about {round(bits * math.log10(2))} digits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _real(what: str, value: Any, unit: str) -> float:
@@ -91,12 +103,14 @@ def integer(what: str, value: Any, lo: int | None = None, hi: int | None = None)
     """``value`` as an int in ``[lo, hi]`` (either end open when None). Python and NumPy
     integers only: ``2.0``, ``"2"`` and ``True`` are refused, not converted."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise InvalidInputError.of(what, f"must be an integer, got {value!r}")
+        raise InvalidInputError.of(what, f"must be an integer, got {_shown(value)}")
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
         lo_s = "-inf" if lo is None else str(lo)
         hi_s = "inf" if hi is None else str(hi)
-        raise InvalidInputError.of(what, f"must be an integer in [{lo_s}, {hi_s}], got {v}")
+        raise InvalidInputError.of(
+            what, f"must be an integer in [{lo_s}, {hi_s}], got {_shown(v)}"
+        )
     return v
 
 
@@ -106,7 +120,7 @@ def choice(what: str, value: Any, options: Sequence[_T]) -> _T:
         if type(value) is type(option) and value == option:
             return option
     listed = ", ".join(repr(o) for o in options)
-    raise InvalidInputError.of(what, f"must be one of {listed}, got {value!r}")
+    raise InvalidInputError.of(what, f"must be one of {listed}, got {_shown(value)}")
 
 
 def seed(value: Any, what: str = "seed") -> int:
@@ -156,7 +170,9 @@ def vector(
     try:
         a: npt.NDArray[Any] = np.asarray(value, dtype=dtype)
     except (TypeError, ValueError):
-        raise InvalidInputError.of(what, f"must be an array of numbers, got {value!r}") from None
+        raise InvalidInputError.of(
+            what, f"must be an array of numbers, got {_shown(value)}"
+        ) from None
     if a.ndim != 1:
         raise InvalidInputError.of(what, f"must be 1-D, got shape {a.shape}")
     if length is not None and a.size != length:

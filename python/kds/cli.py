@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from kds import __version__, modal, ride, scenarios
+from kds._validation import MAX_THREADS
 from kds.errors import InvalidInputError, KdsError
 from kds.ride import WEIGHTINGS
 from kds.simulation import DYNAMICS, simulate_batch
@@ -53,6 +54,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     # Imported here: the report pulls in matplotlib, which the other commands do not need.
     from kds.reproduce import Options, reproduce
 
+    _check_folder("--out", Path(args.out))
     suspensions = SUSPENSIONS[::-1] if args.suspension == "both" else (args.suspension,)
     options = Options(
         out_dir=Path(args.out),
@@ -106,6 +108,7 @@ def _modes(args: argparse.Namespace) -> int:
 def _ride(args: argparse.Namespace) -> int:
     if args.plot:
         _check_writable("--plot", Path(args.plot))
+        _check_figure_format(Path(args.plot))
     weighting = None if args.weighting == "none" else args.weighting
     df = ride.rms_vs_speed(
         _vehicles(args),
@@ -129,6 +132,8 @@ def _ride(args: argparse.Namespace) -> int:
 def _simulate(args: argparse.Namespace) -> int:
     scenario = getattr(scenarios, args.scenario)()
     vehicles = _vehicles(args)
+    if args.csv and Path(args.csv).is_dir():
+        raise InvalidInputError.of("--csv", f"{args.csv} is a folder, not a file")
     csv_paths = _csv_paths(args.csv, [v.suspension for v in vehicles]) if args.csv else {}
     for path in csv_paths.values():
         _check_writable("--csv", path)
@@ -175,6 +180,32 @@ def _check_writable(option: str, path: Path) -> None:
         raise InvalidInputError.of(option, f"{path} cannot be written (permission denied)")
 
 
+def _check_folder(option: str, path: Path) -> None:
+    """Refuse an output folder that is a file or cannot be made, before computing."""
+    if path.exists() and not path.is_dir():
+        raise InvalidInputError.of(option, f"{path} is a file, not a folder")
+    existing = path
+    while not existing.exists():  # the nearest existing ancestor: the folder is made there
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InvalidInputError.of(option, f"{existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InvalidInputError.of(option, f"{existing} cannot be written (permission denied)")
+
+
+def _check_figure_format(path: Path) -> None:
+    """Refuse a figure file whose suffix matplotlib cannot write (before computing)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    formats = FigureCanvasBase.get_supported_filetypes()
+    suffix = path.suffix[1:].lower()
+    if suffix not in formats:
+        listed = ", ".join(sorted(formats))
+        raise InvalidInputError.of(
+            "--plot", f"{path}: unknown figure format {suffix or '(none)'!r}; use one of {listed}"
+        )
+
+
 def _number(kind: str, test: Callable[[float], bool]) -> Callable[[str], float]:
     def parse(text: str) -> float:
         try:
@@ -191,15 +222,20 @@ def _number(kind: str, test: Callable[[float], bool]) -> Callable[[str], float]:
 _positive = _number("finite and > 0", lambda v: v > 0)
 
 
-def _count(minimum: int, exclude: tuple[int, ...] = ()) -> Callable[[str], int]:
+def _count(
+    minimum: int, exclude: tuple[int, ...] = (), maximum: int | None = None
+) -> Callable[[str], int]:
     def parse(text: str) -> int:
         try:
             value = int(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if value < minimum or value in exclude:
+        if value < minimum or value in exclude or (maximum is not None and value > maximum):
             extra = f" and not {', '.join(map(str, exclude))}" if exclude else ""
-            raise argparse.ArgumentTypeError(f"must be an integer >= {minimum}{extra}, got {value}")
+            upto = f" and <= {maximum}" if maximum is not None else ""
+            raise argparse.ArgumentTypeError(
+                f"must be an integer >= {minimum}{upto}{extra}, got {text}"
+            )
         return value
 
     return parse
@@ -229,7 +265,9 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--toml", help="vehicle file (default: the paper preset)")
     rep.add_argument("--quick", action="store_true", help="fewer seeds, coarser landscape")
     rep.add_argument(
-        "--jobs", type=_count(1), help="worker threads (default: all cores or RAYON_NUM_THREADS)"
+        "--jobs",
+        type=_count(1, maximum=MAX_THREADS),
+        help="worker threads (default: all cores or RAYON_NUM_THREADS)",
     )
     rep.add_argument("--no-progress", action="store_true", help="no progress bar")
     rep.set_defaults(run=_reproduce)

@@ -38,6 +38,7 @@ True
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -61,6 +62,7 @@ __all__ = [
     "DEFAULT_DT",
     "DEFAULT_DURATION",
     "DEFAULT_WARMUP",
+    "MAX_SPEED_KMH",
     "WEIGHTINGS",
     "RideResult",
     "acceleration_psd",
@@ -82,6 +84,12 @@ DEFAULT_WARMUP: float = _core.RIDE_DEFAULT_WARMUP
 #: The ISO 2631-1 weightings the core implements.
 WEIGHTINGS: tuple[str, ...] = tuple(_core.RIDE_WEIGHTINGS)
 _BY_LOWER = {w.lower(): w for w in WEIGHTINGS}
+#: The fastest speed (km/h) a ride is computed at: beyond any road vehicle (the ISO 8608 band
+#: then reaches 786 Hz), and it keeps the temporal band far from overflow.
+MAX_SPEED_KMH = 1000.0
+#: How far from the CG (m) a body point of :func:`rms_acceleration` may lie: the plausible
+#: half-length of the largest vehicle (a, b <= 20 m) with room to spare.
+MAX_POINT_M = 100.0
 #: The two methods of :func:`rms_acceleration`.
 _METHODS = ("spectral", "time")
 
@@ -135,10 +143,20 @@ def weighting(name: str, f: npt.ArrayLike) -> npt.NDArray[np.complex128]:
         |Wk| at 10^0.8 = 6.3096 Hz is 1.05436 (ISO 2631-1 Table 3: 1.054).
     """
     w = _named_weighting(name)
-    fa = np.asarray(f, dtype=float)
-    if not np.all(np.isfinite(fa)):
-        raise InvalidInputError.of("f", "must be finite (Hz)")
-    return _core.weighting_response(w, np.ascontiguousarray(fa.ravel())).reshape(fa.shape)
+    try:
+        fa = np.asarray(f, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError.of("f", f"must be an array of numbers (Hz), got {f!r}") from None
+    bad = ~(np.isfinite(fa) & (fa > 0))
+    if np.any(bad):
+        raise InvalidInputError.of("f", f"must be finite and > 0 Hz, got {fa[bad].flat[0]}")
+    response = _core.weighting_response(w, np.ascontiguousarray(fa.ravel())).reshape(fa.shape)
+    overflow = ~np.isfinite(response)
+    if np.any(overflow):
+        raise InvalidInputError.of(
+            "f", f"the weighting overflows a float at {fa[overflow].flat[0]:g} Hz"
+        )
+    return response
 
 
 def weighting_sos(name: str, fs: float) -> _F64:
@@ -160,8 +178,8 @@ def weighting_sos(name: str, fs: float) -> _F64:
 def comfort_level(rms: float) -> str:
     """ISO 2631-1 reaction for a weighted RMS acceleration (m/s²); where bands overlap, the
     milder and the harsher are joined ("fairly uncomfortable / uncomfortable")."""
-    labels = [name for lo, hi, name in COMFORT_BANDS if lo <= rms < hi]
-    return " / ".join(labels) if labels else "extremely uncomfortable"
+    value = check.nonnegative("rms", rms, "m/s^2")
+    return " / ".join(name for lo, hi, name in COMFORT_BANDS if lo <= value < hi)
 
 
 @dataclass(frozen=True)
@@ -212,27 +230,44 @@ def _point(point: object) -> tuple[float, float] | None:
     if point is None:
         return None
     try:
-        x, y = (float(v) for v in point)  # type: ignore[attr-defined]
+        x, y = point  # type: ignore[misc]
     except (TypeError, ValueError):
         raise InvalidInputError.of(
             "point", f"must be (x, y) in m from the CG, got {point!r}"
         ) from None
-    if not (math.isfinite(x) and math.isfinite(y)):
-        raise InvalidInputError.of("point", f"must be finite (m), got ({x}, {y})")
-    return x, y
+    out = check.finite("point x", x, "m"), check.finite("point y", y, "m")
+    for axis, value in zip("xy", out):
+        if abs(value) > MAX_POINT_M:
+            raise InvalidInputError.of(
+                f"point {axis}",
+                f"must be within {MAX_POINT_M:g} m of the CG (a point of the body), got {value:g} m",
+            )
+    return out
 
 
 def _seed_list(seeds: int | Iterable[int]) -> list[int]:
     """A count (seeds 0..n−1) or the seeds themselves; at least 2, for a confidence interval."""
-    if isinstance(seeds, (int, np.integer)):
-        count = check.integer("seeds", seeds, 2)
-        return list(range(count))
+    if not isinstance(seeds, Iterable) or isinstance(seeds, (bool, np.bool_)):
+        count = check.integer("seeds", seeds, 2, check.SEED_LIMIT)
+        # A Python int in a list costs ~36 bytes.
+        return list(range(check.reserve("seeds", count, bytes_each=36)))
     out = check.seeds(seeds)
     if len(out) < 2:
         raise InvalidInputError.of(
             "seeds", f"need at least 2 seeds for a confidence interval, got {len(out)}"
         )
     return out
+
+
+def _speed(speed_kmh: float, what: str = "speed_kmh") -> float:
+    """A driving speed (km/h) in (0, MAX_SPEED_KMH]."""
+    v = check.positive(what, speed_kmh, "km/h")
+    if v > MAX_SPEED_KMH:
+        raise InvalidInputError.of(
+            what,
+            f"must be at most {MAX_SPEED_KMH:g} km/h (a road vehicle), got {v:g} km/h",
+        )
+    return v
 
 
 def _options(dt: float, duration: float, warmup: float) -> _core.MonteCarloOptions:
@@ -269,7 +304,7 @@ def rms_acceleration(
     road_class : str or RoadSpectrum
         "A".."H" or "smooth", "medium-smooth", "medium-rough", "rough" (= A..D).
     speed_kmh : float
-        Speed, km/h (> 0).
+        Speed, km/h, in (0, :data:`MAX_SPEED_KMH`].
     weighting : None, "Wk" or "Wd"
         ISO 2631-1 weighting of the acceleration (None: unweighted, as the paper).
     method : {"spectral", "time"}
@@ -305,19 +340,19 @@ def rms_acceleration(
         Unknown class, method or weighting; a non-positive or non-finite speed, duration,
         dt; fewer than 2 seeds.
     """
-    r = road.at_speed(road_class, speed_kmh, band=band, coherence=coherence)
+    r = road.at_speed(road_class, _speed(speed_kmh), band=band, coherence=coherence)
     w = _weighting_name(weighting)
     p = _point(point)
     kind = check.choice("method", method, _METHODS)
     speed = float(speed_kmh)
-    if kind == "spectral":
-        value = _core.ride_spectral_rms(vehicle.core, r, weighting=w, point=p)
-        return RideResult(value, value, value, np.empty(0), 0, "spectral", w, speed, confidence)
-    seed_list = _seed_list(seeds)
-    options = _options(dt, duration, warmup)
     level = check.finite("confidence", confidence)
     if not 0 < level < 1:
         raise InvalidInputError.of("confidence", f"must be in (0, 1), got {level}")
+    if kind == "spectral":
+        value = _core.ride_spectral_rms(vehicle.core, r, weighting=w, point=p)
+        return RideResult(value, value, value, np.empty(0), 0, "spectral", w, speed, level)
+    seed_list = _seed_list(seeds)
+    options = _options(dt, duration, warmup)
     per_seed = _core.ride_monte_carlo(
         vehicle.core, r, seed_list, options, weighting=w, point=p, threads=check.threads(threads)
     )
@@ -351,17 +386,57 @@ def acceleration_psd(
 ) -> _F64:
     """Exact one-sided PSD (m²/s⁴/Hz) of the (weighted) body acceleration at f (Hz), the
     integrand of the spectral method (zero outside the band is not applied: evaluate within)."""
-    r = road.at_speed(road_class, speed_kmh, band=band, coherence=coherence)
-    freq = np.ascontiguousarray(np.asarray(f, dtype=float).ravel())
+    r = road.at_speed(road_class, _speed(speed_kmh), band=band, coherence=coherence)
+    freq = check.vector("f", np.atleast_1d(f) if np.ndim(f) == 0 else f)
     return _core.ride_output_psd(
         vehicle.core, r, freq, weighting=_weighting_name(weighting), point=_point(point)
     )
 
 
+#: The keyword options :func:`rms_vs_speed` passes on to :func:`rms_acceleration`.
+_MONTE_CARLO_OPTIONS = frozenset({"dt", "warmup", "band", "coherence", "confidence"})
+
+
+def _fleet(vehicles: Iterable[VehicleLike] | None) -> list[VehicleLike]:
+    if vehicles is None:
+        return [Vehicle.paper("conventional"), Vehicle.paper("kds")]
+    if isinstance(vehicles, Vehicle):
+        return [vehicles]
+    fleet = list(vehicles)
+    for i, v in enumerate(fleet):
+        if not isinstance(v, Vehicle):
+            raise InvalidInputError.of(
+                "vehicles", f"must be kds.Vehicle objects, got {v!r} at index {i}"
+            )
+    if not fleet:
+        raise InvalidInputError.of("vehicles", "is empty")
+    return fleet
+
+
+def _road_classes(road_classes: Iterable[str] | str) -> list[str]:
+    # One class may be given alone; "AB" is then one (unknown) class, never "A" and "B".
+    classes = [road_classes] if isinstance(road_classes, str) else list(road_classes)
+    if not classes:
+        raise InvalidInputError.of("road_classes", "is empty")
+    for c in classes:
+        road.spectrum(c)
+    return classes
+
+
+def _speeds(speeds_kmh: Iterable[float] | float) -> list[float]:
+    values = [speeds_kmh] if isinstance(speeds_kmh, numbers.Real) else speeds_kmh
+    if isinstance(values, (str, bytes)):
+        raise InvalidInputError.of("speeds_kmh", f"must be numbers, got the string {values!r}")
+    speeds = [_speed(s, "speeds_kmh") for s in values]
+    if not speeds:
+        raise InvalidInputError.of("speeds_kmh", "is empty")
+    return speeds
+
+
 def rms_vs_speed(
     vehicles: Iterable[VehicleLike] | None = None,
-    road_classes: Iterable[str] = ("A", "B", "C", "D"),
-    speeds_kmh: Iterable[float] = (50, 60, 70, 80, 90),
+    road_classes: Iterable[str] | str = ("A", "B", "C", "D"),
+    speeds_kmh: Iterable[float] | float = (50, 60, 70, 80, 90),
     weighting: str | None = None,
     *,
     monte_carlo: bool = True,
@@ -378,8 +453,10 @@ def rms_vs_speed(
     ----------
     vehicles : iterable of Vehicle, optional
         Default: the paper's VCS and VKDS.
-    road_classes : iterable of str
-    speeds_kmh : iterable of float
+    road_classes : str or iterable of str
+        One class, or several.
+    speeds_kmh : float or iterable of float
+        km/h, each finite and > 0.
     weighting : None, "Wk" or "Wd"
     monte_carlo : bool
         Also run the time method (columns mc, ci_low, ci_high); else those are NaN.
@@ -398,14 +475,18 @@ def rms_vs_speed(
     """
     import pandas as pd
 
-    fleet: list[VehicleLike] = (
-        [Vehicle.paper("conventional"), Vehicle.paper("kds")]
-        if vehicles is None
-        else list(vehicles)
-    )
-    classes, speeds = list(road_classes), [float(s) for s in speeds_kmh]
-    for c in classes:
-        road.spectrum(c)
+    fleet = _fleet(vehicles)
+    classes = _road_classes(road_classes)
+    speeds = _speeds(speeds_kmh)
+    for flag, value in (("monte_carlo", monte_carlo), ("progress", progress)):
+        if not isinstance(value, (bool, np.bool_)):
+            raise InvalidInputError.of(flag, f"must be True or False, got {value!r}")
+    unknown = sorted(set(options) - _MONTE_CARLO_OPTIONS)
+    if unknown:
+        listed = ", ".join(sorted(_MONTE_CARLO_OPTIONS))
+        raise InvalidInputError.of(
+            unknown[0], f"is not an option of rms_vs_speed; the options are {listed}"
+        )
     jobs: Iterable[tuple[VehicleLike, str, float]] = [
         (veh, c, s) for veh in fleet for c in classes for s in speeds
     ]

@@ -27,7 +27,7 @@ import numpy.typing as npt
 
 from kds import _core
 from kds._typing import VehicleLike
-from kds._validation import choice, positive
+from kds._validation import choice, finite, positive, reserve, vector
 from kds.errors import InvalidInputError
 
 __all__ = ["G", "MANOEUVRES", "Scenario", "bump", "fishhook", "from_series", "slalom", "warp"]
@@ -40,6 +40,13 @@ G: float = _core.GRAVITY
 
 #: Default spacing of sampled inputs (s).
 INPUT_DT = 1e-3
+#: The fewest samples per period (or per bump) a sampled input may have: linear interpolation
+#: between 10 samples a period keeps a sine's peaks within 5 % (1 - cos(pi/10)); fewer would
+#: alias it or flatten it without a word.
+SAMPLES_PER_PERIOD = 10
+#: How much finer than the run's step an input may be sampled: the integrator reads the
+#: input only at its steps, so finer samples cost memory and change nothing it sees.
+FINEST_SAMPLING = 100
 
 _Array = npt.NDArray[np.float64]
 
@@ -69,10 +76,26 @@ class Scenario:
     kind: str = ""
     data: Mapping[str, Any] = field(default_factory=dict, repr=False, compare=False)
 
-    def inputs(self, vehicle: VehicleLike, t_end: float | None = None) -> tuple[_Array, _Array]:
+    def inputs(
+        self, vehicle: VehicleLike, t_end: float | None = None, *, dt: float | None = None
+    ) -> tuple[_Array, _Array]:
         """Sample times (s) and inputs (n × 5: z_gA..z_gD in m, M_x in N m) covering
-        ``[0, t_end]`` (default: the scenario's duration) for ``vehicle``."""
+        ``[0, t_end]`` (default: the scenario's duration) for ``vehicle``.
+
+        ``dt`` is the step of the run the inputs are for: a ``sample_dt`` more than
+        :data:`FINEST_SAMPLING` times finer is refused (the integrator would never see the
+        samples in between, only pay for their memory)."""
         end = self.duration if t_end is None else positive("t_end", t_end, "s")
+        sample_dt = self.data.get("sample_dt")
+        if dt is not None and sample_dt is not None:
+            step = positive("dt", dt, "s")
+            if float(sample_dt) * FINEST_SAMPLING < step:
+                raise InvalidInputError.of(
+                    "sample_dt",
+                    f"{sample_dt:g} s is more than {FINEST_SAMPLING} times finer than the "
+                    f"run's step dt = {step:g} s: the integrator sees the input only at its "
+                    f"steps; use sample_dt >= {step / FINEST_SAMPLING:g} s",
+                )
         t, u = _BUILDERS[self.kind or self.name](self, vehicle, end)
         return np.ascontiguousarray(t, dtype=float), np.ascontiguousarray(u, dtype=float)
 
@@ -90,8 +113,9 @@ class Scenario:
 
 
 def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> _Array:
-    """A uniform grid on [0, t_end] with the given break points added (kinks stay kinks)."""
-    n = math.ceil(t_end / dt - 1e-9)
+    """A uniform grid on [0, t_end] with the given break points added (kinks stay kinks);
+    its size is checked against the memory limit first (each sample: t and 5 inputs)."""
+    n = reserve("scenario input samples", t_end / dt - 1e-9 + 1, bytes_each=8 * 6) - 1
     t: _Array = np.arange(n + 1, dtype=float) * dt
     t[-1] = max(t[-1], t_end)
     extra = [b for b in breaks if 0 < b < t[-1]]
@@ -107,6 +131,23 @@ def _moment_inputs(t: _Array, a_y: _Array, vehicle: VehicleLike) -> _Array:
 def _check_positive(**values: float) -> None:
     for name, value in values.items():
         positive(name, value)
+
+
+def _check_finite(**values: float) -> None:
+    for name, value in values.items():
+        finite(name, value)
+
+
+def _check_resolved(what: str, duration: float, sample_dt: float, detail: str) -> None:
+    """Refuse a feature (a period, a bump) of ``duration`` s that ``sample_dt`` cannot
+    represent with :data:`SAMPLES_PER_PERIOD` samples."""
+    if duration < SAMPLES_PER_PERIOD * sample_dt:
+        raise InvalidInputError.of(
+            what,
+            f"{detail} lasts {duration:g} s, fewer than {SAMPLES_PER_PERIOD} samples of "
+            f"sample_dt = {sample_dt:g} s: the sampled input could not represent it; "
+            f"lower sample_dt to <= {duration / SAMPLES_PER_PERIOD:g} s",
+        )
 
 
 # ---- fishhook --------------------------------------------------------------------------------
@@ -154,8 +195,17 @@ def fishhook(
     duration : float
         Default simulated time (s).
     """
+    _check_finite(
+        amplitude=amplitude,
+        t_start=t_start,
+        t_peak=t_peak,
+        t_hold=t_hold,
+        t_reverse=t_reverse,
+        t_release=t_release,
+        t_zero=t_zero,
+    )
     breaks = [0.0, t_start, t_peak, t_hold, t_reverse, t_release, t_zero]
-    if any(not math.isfinite(b) for b in breaks) or np.any(np.diff(breaks) <= 0):
+    if np.any(np.diff(breaks) <= 0):
         raise InvalidInputError.of("fishhook break points", f"must increase from 0 s, got {breaks}")
     _check_positive(duration=duration)
     params = {
@@ -216,7 +266,9 @@ def slalom(
     sample_dt : float
         Spacing (s) of the samples the inputs are interpolated between.
     """
+    _check_finite(amplitude=amplitude, t_start=t_start)
     _check_positive(frequency=frequency, cycles=cycles, duration=duration, sample_dt=sample_dt)
+    _check_resolved("frequency", 1 / frequency, sample_dt, f"a period of {frequency:g} Hz")
     params = {
         "amplitude": amplitude,
         "frequency": frequency,
@@ -249,7 +301,9 @@ def warp(
 ) -> Scenario:
     """Road warp (the paper's eq. 27): z_gi = A_i sin(2π f t) with
     A_A = −A_B = −A_C = A_D = amplitude (m), f in Hz."""
+    _check_finite(amplitude=amplitude)
     _check_positive(frequency=frequency, duration=duration, sample_dt=sample_dt)
+    _check_resolved("frequency", 1 / frequency, sample_dt, f"a period of {frequency:g} Hz")
     params = {"amplitude": amplitude, "frequency": frequency, "duration": duration}
     return Scenario("warp", duration, params, "warp", {"sample_dt": sample_dt})
 
@@ -306,8 +360,12 @@ def bump(
         Spacing (s) of the input samples.
     """
     choice("side", side, ("left", "both"))
+    _check_finite(t_start=t_start)
     _check_positive(
         height=height, length=length, speed_kmh=speed_kmh, duration=duration, sample_dt=sample_dt
+    )
+    _check_resolved(
+        "speed_kmh", length / (speed_kmh / 3.6), sample_dt, f"a {length:g} m bump at {speed_kmh:g} km/h"
     )
     params = {
         "height": height,
@@ -347,11 +405,9 @@ def _series_lateral(s: Scenario, t: _Array) -> _Array:
 
 
 def _series_times(t: Sequence[float] | _Array) -> _Array:
-    times = np.asarray(t, dtype=float).ravel()
+    times = vector("t", t)
     if times.size < 2:
         raise InvalidInputError.of("from_series", f"needs at least 2 samples, got {times.size}")
-    if not np.all(np.isfinite(times)):
-        raise InvalidInputError.of("from_series", "times must be finite")
     if np.any(np.diff(times) <= 0):
         k = int(np.argmax(np.diff(times) <= 0)) + 1
         raise InvalidInputError.of(
@@ -387,7 +443,12 @@ def _series_road(
             if wheel in road:
                 z[:, i] = column(road[wheel], f"road {wheel}")
         return z
-    r = np.asarray(road, dtype=float)
+    try:
+        r = np.asarray(road, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError.of(
+            "road", f"must be an (n, 4) array of numbers or a mapping, got {road!r}"
+        ) from None
     if r.shape != (n, 4):
         raise InvalidInputError.of("from_series", f"road must have shape ({n}, 4), got {r.shape}")
     for i, wheel in enumerate("ABCD"):
@@ -432,7 +493,7 @@ def from_series(
         )
 
     def column(values: Any, what: str) -> _Array:
-        a = np.asarray(values, dtype=float).ravel()
+        a = vector(what, values, check_finite=False)
         if a.size != times.size:
             raise InvalidInputError.of(
                 "from_series", f"{what} has {a.size} samples, t has {times.size}"

@@ -262,22 +262,31 @@ class Vehicle:
 
     def rhs(self, x: npt.ArrayLike, u: npt.ArrayLike | None = None) -> _F64:
         """The nonlinear right-hand side ``ẋ = f(x, u)`` (absolute pressures in ``x``)."""
-        return self._model.rhs(self._state(x), self._input("u", u))
+        dx = self._model.rhs(self._state(x), self._input("u", u))
+        if not np.all(np.isfinite(dx)):
+            k = int(np.argmax(~np.isfinite(dx)))
+            raise InvalidInputError.of(
+                "x",
+                f"the right-hand side overflows at this state (d{self.state_names[k]}/dt = "
+                f"{dx[k]}): the state is far beyond the model's range",
+            )
+        return dx
 
     def energy(self, x: npt.ArrayLike, u: npt.ArrayLike | None = None) -> dict[str, float]:
         """Stored energy by store (J).
 
         Keys: kinetic, springs, tyres, bars, line_kinetic, fluid, gas, total.
         """
-        return self._model.energy(self._state(x), self._input("u", u))
+        return _finite_terms("energy", self._model.energy(self._state(x), self._input("u", u)))
 
     def power_balance(
         self, x: npt.ArrayLike, u: npt.ArrayLike | None = None, u_rate: npt.ArrayLike | None = None
     ) -> dict[str, float]:
         """The terms of ``dE/dt = input − dissipation − compressibility_flux`` (W)."""
-        return self._model.power_balance(
+        terms = self._model.power_balance(
             self._state(x), self._input("u", u), self._input("u_rate", u_rate)
         )
+        return _finite_terms("power balance", terms)
 
     # Shape only: the core checks length and finiteness and names the state or input.
     def _state(self, x: npt.ArrayLike) -> _F64:
@@ -325,8 +334,33 @@ class Vehicle:
 
     def hydraulic_constants(self) -> dict[str, float]:
         """Derived hydraulic constants: piston areas, line inertance and resistance, gas volume
-        V_g0 and accumulator compliance C_a, leakage conductance (SI)."""
+        V_g0 and accumulator compliance C_a, leakage conductance (SI) of the VKDS, or of a VCS
+        that carries the hydraulic parameters (as the paper preset does)."""
+        unset = [
+            n for n in used_parameters("kds") if n not in self._params and PARAMETERS[n].section
+            in _HYDRAULIC_SECTIONS
+        ]
+        if unset:
+            raise InvalidInputError.of(
+                "hydraulic_constants",
+                f"this {self._suspension} vehicle has no hydraulics: {', '.join(unset)} unset",
+            )
         return self._model.hydraulic_constants()
+
+
+#: The TOML sections whose parameters form the hydraulic constants.
+_HYDRAULIC_SECTIONS = ("cylinders", "fluid", "lines", "accumulators")
+
+
+def _finite_terms(what: str, terms: dict[str, float]) -> dict[str, float]:
+    """``terms`` if every one is finite: a valid but extreme state can overflow them."""
+    bad = [f"{k} = {v}" for k, v in terms.items() if not math.isfinite(v)]
+    if bad:
+        raise InvalidInputError.of(
+            "x", f"the {what} overflows at this state ({', '.join(bad)}): the state is far "
+            "beyond the model's range"
+        )
+    return terms
 
 
 def _rebuild(suspension: str, params: dict[str, float]) -> Vehicle:

@@ -18,7 +18,7 @@ pub use channels::{channel_names, Channels};
 pub use energy::{Energy, PowerBalance};
 
 use crate::error::{KdsError, Result};
-use crate::params::{Params, Suspension};
+use crate::params::{invalid_parameter, Params, Suspension};
 use std::f64::consts::PI;
 
 /// Standard gravity (m/s²).
@@ -45,6 +45,10 @@ const H_NAMES: [&str; N_HYDRAULIC] = [
     "P_ft", "P_fb", "P_rt", "P_rb", "P_a1", "P_a2", "q_ft", "q_fb", "q_rt", "q_rb",
 ];
 pub const INPUT_NAMES: [&str; N_INPUTS] = ["z_gA", "z_gB", "z_gC", "z_gD", "M_x"];
+/// The parameter that is the mass (or inertia) of each coordinate of `Q_NAMES`.
+const MASS_PARAMETERS: [&str; 11] = [
+    "m_s", "I_theta", "I_phi", "m_uf", "m_uf", "m_ur", "m_ur", "I_bar", "I_bar", "I_bar", "I_bar",
+];
 
 /// Derived constants of the two fluid circuits (SI).
 #[derive(Clone, Debug)]
@@ -157,6 +161,70 @@ impl Model {
             inverse_mass,
             params,
         })
+        .and_then(Model::checked)
+    }
+
+    /// The model if every derived quantity is finite (the hydraulic constants, 1/m, the linear
+    /// matrices A and B), else an error naming the parameters that form the first one that is
+    /// not. Within the plausible ranges none overflows; this is the guarantee that no result
+    /// built on them is silently NaN or inf.
+    fn checked(self) -> Result<Self> {
+        let derived_error = |what: &str, value: f64, from: &str| {
+            let first = from.split([',', ' ']).next().unwrap_or(from);
+            Err(invalid_parameter(
+                first,
+                self.params.get(first).unwrap_or(f64::NAN),
+                format!(
+                    "with the other parameters gives a non-finite {what} ({value:e}); it is \
+                     formed from {from}: bring them within their plausible ranges"
+                ),
+            ))
+        };
+        for (i, name) in Q_NAMES[..self.n_q()].iter().enumerate() {
+            let inv = self.inverse_mass[i];
+            if !(inv.is_finite() && inv > 0.0) {
+                return derived_error(&format!("1/mass of {name}"), inv, MASS_PARAMETERS[i]);
+            }
+        }
+        if self.is_kds() {
+            let h = &self.hydraulics;
+            for (what, value, from) in [
+                ("piston area", h.area_top.min(h.area_bottom), "D, d"),
+                ("line inertance", h.inertance, "rho, l_p, d_p"),
+                ("line resistance", h.resistance, "mu, l_p, d_p, R_v"),
+                ("leakage conductance", h.leak_conductance, "H"),
+                ("gas volume", h.gas_volume, "V_p, P_p, P_0"),
+                ("accumulator compliance", h.compliance, "V_p, P_p, P_0, n"),
+                ("chamber stiffness E/V_c0", h.bulk_modulus / h.chamber_volume, "E, V_c0"),
+            ] {
+                if !value.is_finite() {
+                    return derived_error(what, value, from);
+                }
+            }
+        }
+        let (a, b) = self.linearize();
+        let names = self.state_names();
+        for (matrix, m) in [("A", &a), ("B", &b)] {
+            if let Some(k) = m.iter().position(|v| !v.is_finite()) {
+                let (row, col) = (k % m.nrows(), k / m.nrows());
+                let col_name = if matrix == "A" {
+                    names[col].clone()
+                } else {
+                    INPUT_NAMES[col].to_string()
+                };
+                return Err(KdsError::InvalidParameter {
+                    name: "parameters".into(),
+                    value: m[(row, col)],
+                    unit: String::new(),
+                    reason: format!(
+                        "give a non-finite linear matrix entry {matrix}[{}, {col_name}]: some \
+                         parameter is too extreme for the others",
+                        names[row]
+                    ),
+                });
+            }
+        }
+        Ok(self)
     }
 
     fn mass_diagonal(suspension: Suspension, p: &Params) -> Vec<f64> {
@@ -390,6 +458,50 @@ impl Model {
             let drop = hs[P_FT + j] - hs[P_A1 + j % 2];
             dh[Q_FT + j] = (drop - hy.resistance * flow - hy.quadratic_loss * flow * flow.abs())
                 * inv_inertance;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vkds() -> Model {
+        Model::new(Suspension::Kds, Params::paper()).unwrap()
+    }
+
+    #[test]
+    fn non_finite_derived_constants_name_their_parameters() {
+        let mut model = vkds();
+        model.hydraulics.inertance = f64::INFINITY;
+        let err = model.checked().unwrap_err().to_string();
+        assert!(err.starts_with("rho ") && err.contains("rho, l_p, d_p"), "{err}");
+
+        let mut model = vkds();
+        model.inverse_mass[7] = f64::INFINITY;
+        let err = model.checked().unwrap_err().to_string();
+        assert!(err.starts_with("I_bar ") && err.contains("beta_A"), "{err}");
+
+        let mut model = vkds();
+        model.tyre_rate = f64::MAX;
+        model.spring_rate = [f64::MAX; 4];
+        let err = model.checked().unwrap_err().to_string();
+        assert!(err.contains("non-finite linear matrix entry A["), "{err}");
+    }
+
+    #[test]
+    fn every_plausible_corner_gives_finite_matrices() {
+        // Each parameter at either end of its plausible range, the others at the preset.
+        for spec in crate::params::PARAMETERS {
+            for end in [spec.plausible.0, spec.plausible.1] {
+                let mut p = Params::paper();
+                p.set(spec.name, end).unwrap();
+                if p.validate(Suspension::Kds).is_err() {
+                    continue; // a relation (d < D, P_0 >= P_p) refuses it up front
+                }
+                let model = Model::new(Suspension::Kds, p);
+                assert!(model.is_ok(), "{} = {end:e}: {:?}", spec.name, model.err());
+            }
         }
     }
 }

@@ -59,7 +59,19 @@ fn psd_at(
     let gamma = road.gamma(f / road.speed);
     let gt = road.psd.at(f / road.speed) / road.speed;
     let w2 = weighting.response(f).norm_sqr();
-    Ok(w2 * gt * (hl.norm_sqr() + hr.norm_sqr() + 2.0 * gamma * (hl * hr.conj()).re))
+    let psd = w2 * gt * (hl.norm_sqr() + hr.norm_sqr() + 2.0 * gamma * (hl * hr.conj()).re);
+    if !psd.is_finite() {
+        // Far outside the road band G_d(n) ~ n^-2 or the weighting overflows a float.
+        return Err(KdsError::invalid_input(
+            "frequency",
+            format!(
+                "the output PSD at {f:e} Hz (speed {:e} m/s) is not finite ({psd}): \
+                 evaluate within the road band, at a plausible speed",
+                road.speed
+            ),
+        ));
+    }
+    Ok(psd)
 }
 
 /// RMS of the output over the band, exact for the linear model (m/s²).
@@ -75,6 +87,16 @@ pub fn spectral_rms(
     }
     let fr = FrequencyResponse::new(sys);
     let (f_lo, f_hi) = (road.band.0 * road.speed, road.band.1 * road.speed);
+    if !(f_lo > 0.0 && f_hi.is_finite() && f_lo < f_hi) {
+        return Err(KdsError::invalid_input(
+            "band",
+            format!(
+                "{:e}..{:e} cycles/m at {:e} m/s is the temporal band {f_lo:e}..{f_hi:e} Hz, \
+                 which a float cannot integrate over",
+                road.band.0, road.band.1, road.speed
+            ),
+        ));
+    }
     let (u_lo, u_hi) = (f_lo.ln(), f_hi.ln());
     let du = (u_hi - u_lo) / panels as f64;
     let mut work = Vec::new();
@@ -86,6 +108,13 @@ pub fn spectral_rms(
             let f = (mid + 0.5 * du * xi).exp();
             total += wi * 0.5 * du * f * psd_at(&fr, sys, road, weighting, f, &mut work)?;
         }
+    }
+    // Each term is finite (psd_at checks), but their sum may still overflow.
+    if !total.is_finite() {
+        return Err(KdsError::invalid_input(
+            "band",
+            format!("the output variance over the band overflows ({total})"),
+        ));
     }
     Ok(total.sqrt())
 }
@@ -107,6 +136,23 @@ mod tests {
         let r1 = spectral_rms(&sys, &road, Weighting::Wk, DEFAULT_PANELS).unwrap();
         let r2 = spectral_rms(&sys, &road, Weighting::Wk, 4 * DEFAULT_PANELS).unwrap();
         assert!((r1 / r2 - 1.0).abs() < 1e-9, "{r1} {r2}");
+    }
+
+    #[test]
+    fn non_finite_spectra_are_errors_not_nan() {
+        let sys = RideSystem::new(&vkds(), None).unwrap();
+        let road = Road::new(SpatialPsd::iso('C').unwrap(), BAND, 25.0, None).unwrap();
+        // G_d(n) ~ n^-2 overflows at 1e-300 Hz.
+        let err = output_psd(&sys, &road, Weighting::None, &[1e-300]).unwrap_err();
+        assert!(err.to_string().contains("not finite"), "{err}");
+        // At 1e308 m/s the band's top, 2.83 cycles/m, is beyond the largest float in Hz.
+        let fast = Road::new(SpatialPsd::iso('C').unwrap(), BAND, 1e308, None).unwrap();
+        let err = spectral_rms(&sys, &fast, Weighting::Wk, 16).unwrap_err();
+        assert!(err.to_string().starts_with("band: "), "{err}");
+        // At 1e300 m/s the band is finite, but the weighting overflows within it.
+        let faster = Road::new(SpatialPsd::iso('C').unwrap(), BAND, 1e300, None).unwrap();
+        let err = spectral_rms(&sys, &faster, Weighting::Wk, 16).unwrap_err();
+        assert!(err.to_string().contains("not finite"), "{err}");
     }
 
     #[test]
