@@ -18,7 +18,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 import kds
@@ -75,10 +75,13 @@ def outcome(call: Callable[[], _T]) -> _T | KdsError:
     the test."""
     with _bounded():
         try:
-            return call()
+            result = call()
         except KdsError as exc:
             assert str(exc), "an error without a message"
+            event(f"refused: {type(exc).__name__}")
             return exc
+    event("accepted")  # --hypothesis-show-statistics: how often each path is taken
+    return result
 
 
 def assert_finite(what: str, values: Any) -> None:
@@ -163,8 +166,7 @@ def corner_vehicles(draw: st.DrawFn) -> kds.Vehicle:
 
 def positive_or_hostile(lo: float, hi: float) -> st.SearchStrategy[Any]:
     """Log-uniform in [lo, hi], or hostile."""
-    log_uniform = st.floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0**e)
-    return st.one_of(log_uniform, log_uniform, HOSTILE)
+    return st.one_of(log_uniform(lo, hi), log_uniform(lo, hi), HOSTILE)
 
 
 # ---- parameters ------------------------------------------------------------------------------
@@ -235,39 +237,51 @@ def test_plausible_corners_simulate_finite_or_fail_cleanly(vehicle, kind):
 # ---- simulation options ----------------------------------------------------------------------
 
 
+def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
+    return st.floats(math.log10(lo), math.log10(hi)).map(lambda e: 10.0**e)
+
+
+@st.composite
+def with_one_hostile(draw: st.DrawFn, valid: dict[str, st.SearchStrategy[Any]]) -> dict[str, Any]:
+    """Valid keyword arguments, one of them (or none) replaced by a hostile value: every
+    path, the accepted one included, is drawn often."""
+    kwargs = {k: draw(v) for k, v in valid.items()}
+    spoiled = draw(st.sampled_from([None, *sorted(valid)]))
+    if spoiled is not None:
+        kwargs[spoiled] = draw(HOSTILE)
+    return kwargs
+
+
+ROUND_STEPS = st.sampled_from([1e-6, 1e-5, 5e-5, 1e-4, 2.5e-4])
+
+# Fixed steps must divide t_end and sample_dt: mostly round values, sometimes any.
+SIMULATION_OPTIONS = {
+    "method": st.sampled_from(["rk4", "rk4", "adaptive", "exact"]),
+    "dynamics": st.sampled_from(["nonlinear", "linear"]),
+    "t_end": st.one_of(st.none(), st.sampled_from([1e-3, 0.01, 0.02, 0.05])),
+    "dt": st.one_of(st.none(), ROUND_STEPS, ROUND_STEPS, log_uniform(1e-6, 1e-3)),
+    "sample_dt": st.one_of(st.none(), st.sampled_from([1e-4, 1e-3, 0.01])),
+    "max_step": st.one_of(st.none(), log_uniform(1e-5, 1.0)),
+    "max_steps": st.integers(1, 200_000),
+    "rtol": log_uniform(1e-10, 1e-2),
+}
+
+
 @settings(BUDGET, max_examples=60)
 @given(
     suspension=st.sampled_from(["kds", "conventional"]),
-    kind=st.sampled_from(["rk4", "adaptive", "exact", "Euler", 3, None]),
-    dynamics=st.sampled_from(["nonlinear", "linear", "chaotic"]),
-    t_end=st.one_of(st.none(), positive_or_hostile(1e-3, 0.1)),
-    dt=st.one_of(st.none(), positive_or_hostile(1e-6, 1e-2)),
-    sample_dt=st.one_of(st.none(), positive_or_hostile(1e-5, 0.1)),
-    max_step=st.one_of(st.none(), positive_or_hostile(1e-5, 1.0)),
-    max_steps=st.one_of(st.integers(-5, 200_000), st.sampled_from([True, 2.0, "9", 0])),
-    rtol=st.one_of(st.just(1e-6), positive_or_hostile(1e-12, 1e-1)),
+    options=with_one_hostile(SIMULATION_OPTIONS),
 )
-def test_simulation_options_run_or_are_refused(
-    suspension, kind, dynamics, t_end, dt, sample_dt, max_step, max_steps, rtol
-):
-    # Huge integers for max_steps are the binding's to refuse (issue 10, item 8): see
-    # tests/test_simulation.py once that lands; here the sizes the Python layer checks.
+def test_simulation_options_run_or_are_refused(suspension, options):
+    # Integers beyond 64 bits for max_steps are the binding's to refuse (issue 10, item 8, in
+    # tests/test_simulation.py): HOSTILE's huge ints reach max_steps here only when that works.
+    if isinstance(options["max_steps"], int):
+        options["max_steps"] = max(-(2**63), min(options["max_steps"], 2**63 - 1))
     vehicle = VEHICLES[suspension]
-    r = outcome(
-        lambda: vehicle.simulate(
-            scenarios.warp(duration=0.05),
-            t_end=t_end,
-            dt=dt,
-            method=kind,
-            dynamics=dynamics,
-            sample_dt=sample_dt,
-            max_step=max_step,
-            max_steps=max_steps,
-            rtol=rtol,
-        )
-    )
+    r = outcome(lambda: vehicle.simulate(scenarios.warp(duration=0.05), **options))
     if not isinstance(r, KdsError):
         assert r.t.ndim == 1 and r.t.size >= 2 and np.all(np.diff(r.t) > 0)
+        assert r.t[-1] == pytest.approx(options["t_end"] or 0.05)
         assert r.states.shape == (r.t.size, vehicle.n_states)
         assert_finite("t", r.t)
         assert_finite("states", r.states)
@@ -320,8 +334,9 @@ def test_scenarios_give_finite_inputs_or_name_the_argument(call, t_end):
     build = BUILDERS[name][0]
     scenario = outcome(lambda: build(**kwargs))
     if isinstance(scenario, KdsError):
+        # It names the argument, or (a relation: frequency and sample_dt) mentions it.
         named = getattr(scenario, "what", "")
-        assert named in kwargs or named == "fishhook break points", (named, kwargs)
+        assert named in kwargs or any(k in str(scenario) for k in kwargs), (named, kwargs)
         return
     inputs = outcome(lambda: scenario.inputs(VKDS, t_end))
     if isinstance(inputs, KdsError):
@@ -382,45 +397,28 @@ def test_from_series_gives_a_finite_run_or_names_the_array(data):
 # ---- ride -------------------------------------------------------------------------------------
 
 
+RIDE_OPTIONS = {
+    "road_class": st.sampled_from(["A", "C", "H", "rough", "smooth"]),
+    "speed_kmh": log_uniform(1.0, 300.0),
+    "weighting": st.sampled_from([None, "Wk", "wd", "none"]),
+    "seeds": st.one_of(st.integers(2, 4), st.lists(st.integers(0, 9), min_size=2, max_size=3)),
+    "duration": log_uniform(0.2, 1.0),
+    "dt": st.one_of(st.just(ride.DEFAULT_DT), log_uniform(5e-4, 0.01)),
+    "warmup": st.sampled_from([0.0, 0.1]),
+    "point": st.one_of(st.none(), st.tuples(st.floats(-2.0, 2.0), st.floats(-1.0, 1.0))),
+    "confidence": st.sampled_from([0.5, 0.95]),
+}
+
+
 @settings(BUDGET, max_examples=60)
 @given(
     suspension=st.sampled_from(["kds", "conventional"]),
-    road_class=st.sampled_from(["A", "C", "H", "rough", "Z", "", 3, None]),
-    speed=positive_or_hostile(1.0, 300.0),
-    weighting=st.sampled_from([None, "Wk", "wd", "none", "Wx", 1]),
-    method=st.sampled_from(["spectral", "spectral", "time", "fft"]),
-    seeds=st.one_of(
-        st.integers(-3, 4),
-        st.lists(st.integers(-1, 5), max_size=4),
-        st.sampled_from(["12", 2.0, True, 10**400, [1.5, 2], (3, 3)]),
-    ),
-    duration=positive_or_hostile(0.2, 1.0),
-    dt=st.one_of(st.just(ride.DEFAULT_DT), positive_or_hostile(5e-4, 0.01)),
-    point=st.one_of(
-        st.none(),
-        st.tuples(around(-2.0, 2.0), around(-1.0, 1.0)),
-        st.sampled_from([(1.0,), "xy", 3.0]),
-    ),
+    method=st.sampled_from(["spectral", "time", "time", "fft"]),
+    options=with_one_hostile(RIDE_OPTIONS),
 )
-def test_ride_values_are_finite_or_refused(
-    suspension, road_class, speed, weighting, method, seeds, duration, dt, point
-):
+def test_ride_values_are_finite_or_refused(suspension, method, options):
     vehicle = VEHICLES[suspension]
-    r = outcome(
-        lambda: ride.rms_acceleration(
-            vehicle,
-            road_class,
-            speed,
-            weighting,
-            method,
-            seeds=seeds,
-            duration=duration,
-            point=point,
-            dt=dt,
-            warmup=0.1,
-            threads=1,
-        )
-    )
+    r = outcome(lambda: ride.rms_acceleration(vehicle, method=method, threads=1, **options))
     if isinstance(r, KdsError):
         return
     assert math.isfinite(r.value) and r.value >= 0

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Iterable, Sequence
 from typing import Any, TypeVar
 
@@ -24,6 +25,8 @@ __all__ = [
     "integer",
     "nonnegative",
     "positive",
+    "read_csv",
+    "read_text",
     "real",
     "reserve",
     "seed",
@@ -108,9 +111,7 @@ def integer(what: str, value: Any, lo: int | None = None, hi: int | None = None)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
         lo_s = "-inf" if lo is None else str(lo)
         hi_s = "inf" if hi is None else str(hi)
-        raise InvalidInputError.of(
-            what, f"must be an integer in [{lo_s}, {hi_s}], got {_shown(v)}"
-        )
+        raise InvalidInputError.of(what, f"must be an integer in [{lo_s}, {hi_s}], got {_shown(v)}")
     return v
 
 
@@ -181,3 +182,81 @@ def vector(
         k = int(np.argmax(~np.isfinite(a)))
         raise InvalidInputError.of(what, f"must be finite, got {a[k]} at index {k}")
     return np.ascontiguousarray(a)
+
+
+#: Bytes read at a time from a file: a bounded read never asks for its whole limit at once.
+_READ_CHUNK = 1 << 20
+
+
+def read_text(path: str | os.PathLike[str], max_bytes: int, kind: str) -> str:
+    """The UTF-8 text of the file at ``path`` (a BOM is allowed), read at most ``max_bytes``
+    bytes far (``/dev/zero`` never ends). Errors are ``InvalidInputError`` naming the file, and
+    for a byte that is not UTF-8 its line: ``"p.csv, line 3: is not UTF-8 text"``. ``kind``
+    names the file in messages ("a vehicle file")."""
+    source = os.fspath(path)
+    chunks: list[bytes] = []
+    size = 0
+    try:
+        with open(path, "rb") as f:
+            while size <= max_bytes:
+                chunk = f.read(min(_READ_CHUNK, max_bytes + 1 - size))
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                size += len(chunk)
+    except OSError as exc:
+        raise InvalidInputError.of(source, f"cannot read: {exc.strerror or exc}") from None
+    if size > max_bytes:
+        raise InvalidInputError.of(source, f"is larger than {max_bytes} bytes: not {kind}")
+    raw = b"".join(chunks)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise InvalidInputError.of(
+            f"{source}, line {line}", f"is not UTF-8 text (byte {raw[exc.start]:#04x})"
+        ) from None
+
+
+def read_csv(
+    path: str | os.PathLike[str], columns: Sequence[str], max_bytes: int
+) -> npt.NDArray[np.float64]:
+    """The rows of a CSV file of numbers with the named ``columns``, as an (n, len(columns))
+    array. One header line (not numbers) and blank lines are allowed; a row with another
+    number of fields, a field that is not a number, or one that is not finite is an
+    ``InvalidInputError`` naming the file and the line."""
+    source = os.fspath(path)
+    text = read_text(path, max_bytes, "a CSV file of numbers")
+    rows: list[list[float]] = []
+    header_allowed = True
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        fields = [field.strip() for field in line.split(",")]
+        where = f"{source}, line {number}"
+        try:
+            values = [float(field) for field in fields]
+        except ValueError:
+            if header_allowed:
+                header_allowed = False
+                continue
+            bad = next(f for f in fields if not _is_number(f))
+            raise InvalidInputError.of(where, f"{bad[:40]!r} is not a number") from None
+        header_allowed = False
+        if len(values) != len(columns):
+            raise InvalidInputError.of(
+                where,
+                f"has {len(values)} fields, expected {len(columns)} ({', '.join(columns)})",
+            )
+        if not all(math.isfinite(v) for v in values):
+            raise InvalidInputError.of(where, f"must be finite, got {', '.join(fields)}")
+        rows.append(values)
+    return np.array(rows, dtype=np.float64).reshape(len(rows), len(columns))
+
+
+def _is_number(field: str) -> bool:
+    try:
+        float(field)
+    except ValueError:
+        return False
+    return True

@@ -41,7 +41,7 @@ import math
 import numbers
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -230,17 +230,18 @@ def _point(point: object) -> tuple[float, float] | None:
     if point is None:
         return None
     try:
-        x, y = point  # type: ignore[misc]
+        x_any, y_any = cast(Iterable[Any], point)
     except (TypeError, ValueError):
         raise InvalidInputError.of(
             "point", f"must be (x, y) in m from the CG, got {point!r}"
         ) from None
-    out = check.finite("point x", x, "m"), check.finite("point y", y, "m")
+    out = check.finite("point x", x_any, "m"), check.finite("point y", y_any, "m")
     for axis, value in zip("xy", out):
         if abs(value) > MAX_POINT_M:
             raise InvalidInputError.of(
                 f"point {axis}",
-                f"must be within {MAX_POINT_M:g} m of the CG (a point of the body), got {value:g} m",
+                f"must be within {MAX_POINT_M:g} m of the CG (a point of the body), "
+                f"got {value:g} m",
             )
     return out
 
@@ -424,7 +425,9 @@ def _road_classes(road_classes: Iterable[str] | str) -> list[str]:
 
 
 def _speeds(speeds_kmh: Iterable[float] | float) -> list[float]:
-    values = [speeds_kmh] if isinstance(speeds_kmh, numbers.Real) else speeds_kmh
+    values: Iterable[Any] = (
+        [speeds_kmh] if isinstance(speeds_kmh, numbers.Real) else cast(Iterable[Any], speeds_kmh)
+    )
     if isinstance(values, (str, bytes)):
         raise InvalidInputError.of("speeds_kmh", f"must be numbers, got the string {values!r}")
     speeds = [_speed(s, "speeds_kmh") for s in values]
@@ -481,6 +484,9 @@ def rms_vs_speed(
     for flag, value in (("monte_carlo", monte_carlo), ("progress", progress)):
         if not isinstance(value, (bool, np.bool_)):
             raise InvalidInputError.of(flag, f"must be True or False, got {value!r}")
+    if monte_carlo:  # before any row is computed
+        seeds = _seed_list(seeds)
+        check.positive("duration", duration, "s")
     unknown = sorted(set(options) - _MONTE_CARLO_OPTIONS)
     if unknown:
         listed = ", ".join(sorted(_MONTE_CARLO_OPTIONS))

@@ -501,19 +501,8 @@ def wheel_inputs(
 def _read_profile(path: str | os.PathLike[str]) -> _F64:
     """The (distance, left, right) rows of a measured-profile CSV, checked."""
     where = os.fspath(path)
-    try:
-        data = np.genfromtxt(where, delimiter=",", dtype=float)
-    except OSError as exc:
-        raise InvalidInputError.of(where, f"cannot read: {exc}") from None
-    data = np.atleast_2d(data)
-    if data.size and np.all(np.isnan(data[0])):
-        data = data[1:]  # a header line
-    if data.ndim != 2 or data.shape[1] != 3:
-        raise InvalidInputError.of(
-            where, f"needs 3 columns (distance, left, right), got shape {data.shape}"
-        )
-    if not np.all(np.isfinite(data)):
-        raise InvalidInputError.of(where, "contains NaN/Inf or non-numeric values")
+    # Rows checked with their line numbers; the file's bytes count against the memory limit.
+    data = check.read_csv(path, ("distance", "left", "right"), _core.memory_limit() // 4)
     if len(data) < 2 or np.any(np.diff(data[:, 0]) <= 0):
         raise InvalidInputError.of(
             where, "distance must be strictly increasing with at least 2 rows"

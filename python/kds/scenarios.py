@@ -17,7 +17,6 @@ Units: s, m, m/s², N m; speeds in km/h where the argument says so.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -89,7 +88,7 @@ class Scenario:
         sample_dt = self.data.get("sample_dt")
         if dt is not None and sample_dt is not None:
             step = positive("dt", dt, "s")
-            if float(sample_dt) * FINEST_SAMPLING < step:
+            if float(sample_dt) * FINEST_SAMPLING * (1 + 1e-9) < step:
                 raise InvalidInputError.of(
                     "sample_dt",
                     f"{sample_dt:g} s is more than {FINEST_SAMPLING} times finer than the "
@@ -115,9 +114,10 @@ class Scenario:
 def _grid(t_end: float, dt: float, breaks: Sequence[float] = ()) -> _Array:
     """A uniform grid on [0, t_end] with the given break points added (kinks stay kinks);
     its size is checked against the memory limit first (each sample: t and 5 inputs)."""
-    n = reserve("scenario input samples", t_end / dt - 1e-9 + 1, bytes_each=8 * 6) - 1
+    n = max(1, reserve("scenario input samples", t_end / dt - 1e-9 + 1, bytes_each=8 * 6) - 1)
     t: _Array = np.arange(n + 1, dtype=float) * dt
-    t[-1] = max(t[-1], t_end)
+    # Within one sample of 0, [0, t_end] itself.
+    t[-1] = t_end if n == 1 else max(t[-1], t_end)
     extra = [b for b in breaks if 0 < b < t[-1]]
     return np.asarray(np.unique(np.concatenate([t, extra])), dtype=float) if extra else t
 
@@ -204,9 +204,15 @@ def fishhook(
         t_release=t_release,
         t_zero=t_zero,
     )
-    breaks = [0.0, t_start, t_peak, t_hold, t_reverse, t_release, t_zero]
-    if np.any(np.diff(breaks) <= 0):
-        raise InvalidInputError.of("fishhook break points", f"must increase from 0 s, got {breaks}")
+    times = [t_start, t_peak, t_hold, t_reverse, t_release, t_zero]
+    previous_name, previous = "the start, 0", 0.0
+    for name, value in zip(_FISHHOOK_BREAKS, times):
+        if value <= previous:
+            raise InvalidInputError.of(
+                name,
+                f"must be after {previous_name} s (the break points increase), got {value:g} s",
+            )
+        previous_name, previous = f"{name} = {value:g}", value
     _check_positive(duration=duration)
     params = {
         "amplitude": amplitude,
@@ -365,7 +371,10 @@ def bump(
         height=height, length=length, speed_kmh=speed_kmh, duration=duration, sample_dt=sample_dt
     )
     _check_resolved(
-        "speed_kmh", length / (speed_kmh / 3.6), sample_dt, f"a {length:g} m bump at {speed_kmh:g} km/h"
+        "speed_kmh",
+        length / (speed_kmh / 3.6),
+        sample_dt,
+        f"a {length:g} m bump at {speed_kmh:g} km/h",
     )
     params = {
         "height": height,

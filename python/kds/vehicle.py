@@ -13,7 +13,7 @@ import numpy as np
 import numpy.typing as npt
 
 from kds import _core
-from kds._validation import real, vector
+from kds._validation import read_text, real, vector
 from kds.errors import InvalidInputError, InvalidParameterError
 from kds.linear import LinearModel
 from kds.modal import ModalResult, modes
@@ -102,23 +102,7 @@ class Vehicle:
         that cannot be read, is not UTF-8 or is larger than :data:`MAX_TOML_BYTES`.
         """
         source = os.fspath(path)
-        try:
-            with open(path, "rb") as f:
-                # Bounded read: a vehicle file is a few kB, and /dev/zero never ends.
-                raw = f.read(MAX_TOML_BYTES + 1)
-        except OSError as exc:
-            raise InvalidInputError.of(source, f"cannot read: {exc.strerror or exc}") from None
-        if len(raw) > MAX_TOML_BYTES:
-            raise InvalidInputError.of(
-                source, f"is larger than {MAX_TOML_BYTES} bytes: not a vehicle file"
-            )
-        try:
-            text = raw.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            line = raw[: exc.start].count(b"\n") + 1
-            raise InvalidInputError.of(
-                f"{source}, line {line}", "is not UTF-8 text (TOML files are UTF-8)"
-            ) from None
+        text = read_text(path, MAX_TOML_BYTES, "a vehicle file")
         try:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -337,8 +321,9 @@ class Vehicle:
         V_g0 and accumulator compliance C_a, leakage conductance (SI) of the VKDS, or of a VCS
         that carries the hydraulic parameters (as the paper preset does)."""
         unset = [
-            n for n in used_parameters("kds") if n not in self._params and PARAMETERS[n].section
-            in _HYDRAULIC_SECTIONS
+            n
+            for n in used_parameters("kds")
+            if n not in self._params and PARAMETERS[n].section in _HYDRAULIC_SECTIONS
         ]
         if unset:
             raise InvalidInputError.of(
@@ -357,8 +342,9 @@ def _finite_terms(what: str, terms: dict[str, float]) -> dict[str, float]:
     bad = [f"{k} = {v}" for k, v in terms.items() if not math.isfinite(v)]
     if bad:
         raise InvalidInputError.of(
-            "x", f"the {what} overflows at this state ({', '.join(bad)}): the state is far "
-            "beyond the model's range"
+            "x",
+            f"the {what} overflows at this state ({', '.join(bad)}): the state is far "
+            "beyond the model's range",
         )
     return terms
 
