@@ -231,7 +231,7 @@ def test_measured_profile_reads_a_header_and_a_bom(tmp_path):
 def test_bounded_reads_stop_at_the_limit():
     with raises_naming("/dev/zero", "larger than 1000 bytes"):
         _validation.read_text("/dev/zero", 1000, "a test file")
-    kds.set_memory_limit("4M")  # a profile may take a quarter of it
+    kds.set_memory_limit("8M")  # a profile may take an eighth of it
     try:
         with raises_naming("/dev/zero", "larger than 1048576 bytes"):
             road.measured_profile("/dev/zero", 2.0, 36.0, 0.01)

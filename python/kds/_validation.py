@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import numbers
 import os
+from array import array
 from collections.abc import Iterable, Sequence
 from typing import Any, TypeVar
 
@@ -227,7 +228,7 @@ def read_csv(
     ``InvalidInputError`` naming the file and the line."""
     source = os.fspath(path)
     text = read_text(path, max_bytes, "a CSV file of numbers")
-    rows: list[list[float]] = []
+    flat = array("d")  # 8 bytes a number: Python lists of floats would take ~5 times that
     header_allowed = True
     for number, line in enumerate(text.splitlines(), start=1):
         if not line.strip():
@@ -246,12 +247,14 @@ def read_csv(
         if len(values) != len(columns):
             raise InvalidInputError.of(
                 where,
-                f"has {len(values)} fields, expected {len(columns)} ({', '.join(columns)})",
+                f"has {len(values)} fields, expected {len(columns)} columns ({', '.join(columns)})",
             )
         if not all(math.isfinite(v) for v in values):
-            raise InvalidInputError.of(where, f"must be finite, got {', '.join(fields)}")
-        rows.append(values)
-    return np.array(rows, dtype=np.float64).reshape(len(rows), len(columns))
+            raise InvalidInputError.of(
+                where, f"must be finite (no NaN or inf), got {', '.join(fields)}"
+            )
+        flat.extend(values)
+    return np.frombuffer(flat, dtype=np.float64).reshape(-1, len(columns)).copy()
 
 
 def _is_number(field: str) -> bool:

@@ -501,8 +501,9 @@ def wheel_inputs(
 def _read_profile(path: str | os.PathLike[str]) -> _F64:
     """The (distance, left, right) rows of a measured-profile CSV, checked."""
     where = os.fspath(path)
-    # Rows checked with their line numbers; the file's bytes count against the memory limit.
-    data = check.read_csv(path, ("distance", "left", "right"), _core.memory_limit() // 4)
+    # Rows checked with their line numbers. Parsing holds the text and its lines (a few times
+    # the file's size): the file may take an eighth of the memory limit.
+    data = check.read_csv(path, ("distance", "left", "right"), _core.memory_limit() // 8)
     if len(data) < 2 or np.any(np.diff(data[:, 0]) <= 0):
         raise InvalidInputError.of(
             where, "distance must be strictly increasing with at least 2 rows"

@@ -195,7 +195,11 @@ impl Model {
                 ("leakage conductance", h.leak_conductance, "H"),
                 ("gas volume", h.gas_volume, "V_p, P_p, P_0"),
                 ("accumulator compliance", h.compliance, "V_p, P_p, P_0, n"),
-                ("chamber stiffness E/V_c0", h.bulk_modulus / h.chamber_volume, "E, V_c0"),
+                (
+                    "chamber stiffness E/V_c0",
+                    h.bulk_modulus / h.chamber_volume,
+                    "E, V_c0",
+                ),
             ] {
                 if !value.is_finite() {
                     return derived_error(what, value, from);
@@ -475,7 +479,10 @@ mod tests {
         let mut model = vkds();
         model.hydraulics.inertance = f64::INFINITY;
         let err = model.checked().unwrap_err().to_string();
-        assert!(err.starts_with("rho ") && err.contains("rho, l_p, d_p"), "{err}");
+        assert!(
+            err.starts_with("rho ") && err.contains("rho, l_p, d_p"),
+            "{err}"
+        );
 
         let mut model = vkds();
         model.inverse_mass[7] = f64::INFINITY;
