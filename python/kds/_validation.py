@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+from array import array
 from collections.abc import Iterable, Sequence
 from typing import Any, TypeVar
 
@@ -24,7 +26,10 @@ __all__ = [
     "integer",
     "nonnegative",
     "positive",
+    "read_csv",
+    "read_text",
     "real",
+    "reserve",
     "seed",
     "seeds",
     "threads",
@@ -48,11 +53,22 @@ def real(value: Any) -> float:
     range; else ``ValueError`` whose message is the reason, for the caller to raise as its own
     error class (parameters and arguments are reported differently)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"must be a real number, got {value!r}")
+        raise ValueError(f"must be a real number, got {_shown(value)}")
     try:
         return float(value)
     except OverflowError:
-        raise ValueError(f"is too large for a float, got {value!r}") from None
+        raise ValueError(f"is too large for a float, got {_shown(value)}") from None
+
+
+def _shown(value: Any) -> str:
+    """``repr(value)``, shortened: a 400-digit integer is shown by its size, a long string cut."""
+    if isinstance(value, numbers.Integral) and not isinstance(value, bool):
+        # By its bit length: str() of a 5000-digit integer raises in Python >= 3.11.
+        bits = abs(int(value)).bit_length()
+        if bits > 64:
+            return f"an integer of about {round(bits * math.log10(2))} digits"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 def _real(what: str, value: Any, unit: str) -> float:
@@ -91,12 +107,12 @@ def integer(what: str, value: Any, lo: int | None = None, hi: int | None = None)
     """``value`` as an int in ``[lo, hi]`` (either end open when None). Python and NumPy
     integers only: ``2.0``, ``"2"`` and ``True`` are refused, not converted."""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
-        raise InvalidInputError.of(what, f"must be an integer, got {value!r}")
+        raise InvalidInputError.of(what, f"must be an integer, got {_shown(value)}")
     v = int(value)
     if (lo is not None and v < lo) or (hi is not None and v > hi):
         lo_s = "-inf" if lo is None else str(lo)
         hi_s = "inf" if hi is None else str(hi)
-        raise InvalidInputError.of(what, f"must be an integer in [{lo_s}, {hi_s}], got {v}")
+        raise InvalidInputError.of(what, f"must be an integer in [{lo_s}, {hi_s}], got {_shown(v)}")
     return v
 
 
@@ -106,7 +122,7 @@ def choice(what: str, value: Any, options: Sequence[_T]) -> _T:
         if type(value) is type(option) and value == option:
             return option
     listed = ", ".join(repr(o) for o in options)
-    raise InvalidInputError.of(what, f"must be one of {listed}, got {value!r}")
+    raise InvalidInputError.of(what, f"must be one of {listed}, got {_shown(value)}")
 
 
 def seed(value: Any, what: str = "seed") -> int:
@@ -156,7 +172,9 @@ def vector(
     try:
         a: npt.NDArray[Any] = np.asarray(value, dtype=dtype)
     except (TypeError, ValueError):
-        raise InvalidInputError.of(what, f"must be an array of numbers, got {value!r}") from None
+        raise InvalidInputError.of(
+            what, f"must be an array of numbers, got {_shown(value)}"
+        ) from None
     if a.ndim != 1:
         raise InvalidInputError.of(what, f"must be 1-D, got shape {a.shape}")
     if length is not None and a.size != length:
@@ -165,3 +183,83 @@ def vector(
         k = int(np.argmax(~np.isfinite(a)))
         raise InvalidInputError.of(what, f"must be finite, got {a[k]} at index {k}")
     return np.ascontiguousarray(a)
+
+
+#: Bytes read at a time from a file: a bounded read never asks for its whole limit at once.
+_READ_CHUNK = 1 << 20
+
+
+def read_text(path: str | os.PathLike[str], max_bytes: int, kind: str) -> str:
+    """The UTF-8 text of the file at ``path`` (a BOM is allowed), read at most ``max_bytes``
+    bytes far (``/dev/zero`` never ends). Errors are ``InvalidInputError`` naming the file, and
+    for a byte that is not UTF-8 its line: ``"p.csv, line 3: is not UTF-8 text"``. ``kind``
+    names the file in messages ("a vehicle file")."""
+    source = os.fspath(path)
+    chunks: list[bytes] = []
+    size = 0
+    try:
+        with open(path, "rb") as f:
+            while size <= max_bytes:
+                chunk = f.read(min(_READ_CHUNK, max_bytes + 1 - size))
+                if not chunk:
+                    break
+                chunks.append(chunk)
+                size += len(chunk)
+    except OSError as exc:
+        raise InvalidInputError.of(source, f"cannot read: {exc.strerror or exc}") from None
+    if size > max_bytes:
+        raise InvalidInputError.of(source, f"is larger than {max_bytes} bytes: not {kind}")
+    raw = b"".join(chunks)
+    try:
+        return raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise InvalidInputError.of(
+            f"{source}, line {line}", f"is not UTF-8 text (byte {raw[exc.start]:#04x})"
+        ) from None
+
+
+def read_csv(
+    path: str | os.PathLike[str], columns: Sequence[str], max_bytes: int
+) -> npt.NDArray[np.float64]:
+    """The rows of a CSV file of numbers with the named ``columns``, as an (n, len(columns))
+    array. One header line (not numbers) and blank lines are allowed; a row with another
+    number of fields, a field that is not a number, or one that is not finite is an
+    ``InvalidInputError`` naming the file and the line."""
+    source = os.fspath(path)
+    text = read_text(path, max_bytes, "a CSV file of numbers")
+    flat = array("d")  # 8 bytes a number: Python lists of floats would take ~5 times that
+    header_allowed = True
+    for number, line in enumerate(text.splitlines(), start=1):
+        if not line.strip():
+            continue
+        fields = [field.strip() for field in line.split(",")]
+        where = f"{source}, line {number}"
+        try:
+            values = [float(field) for field in fields]
+        except ValueError:
+            if header_allowed:
+                header_allowed = False
+                continue
+            bad = next(f for f in fields if not _is_number(f))
+            raise InvalidInputError.of(where, f"{bad[:40]!r} is not a number") from None
+        header_allowed = False
+        if len(values) != len(columns):
+            raise InvalidInputError.of(
+                where,
+                f"has {len(values)} fields, expected {len(columns)} columns ({', '.join(columns)})",
+            )
+        if not all(math.isfinite(v) for v in values):
+            raise InvalidInputError.of(
+                where, f"must be finite (no NaN or inf), got {', '.join(fields)}"
+            )
+        flat.extend(values)
+    return np.frombuffer(flat, dtype=np.float64).reshape(-1, len(columns)).copy()
+
+
+def _is_number(field: str) -> bool:
+    try:
+        float(field)
+    except ValueError:
+        return False
+    return True
