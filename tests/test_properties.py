@@ -273,10 +273,6 @@ SIMULATION_OPTIONS = {
     options=with_one_hostile(SIMULATION_OPTIONS),
 )
 def test_simulation_options_run_or_are_refused(suspension, options):
-    # Integers beyond 64 bits for max_steps are the binding's to refuse (issue 10, item 8, in
-    # tests/test_simulation.py): HOSTILE's huge ints reach max_steps here only when that works.
-    if isinstance(options["max_steps"], int):
-        options["max_steps"] = max(-(2**63), min(options["max_steps"], 2**63 - 1))
     vehicle = VEHICLES[suspension]
     r = outcome(lambda: vehicle.simulate(scenarios.warp(duration=0.05), **options))
     if not isinstance(r, KdsError):

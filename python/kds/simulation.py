@@ -389,7 +389,7 @@ def simulate(
         method, dynamics, end, step, sample, rtol, atol, max_steps, energy, x0, max_step
     )
     _reserve_trajectories("trajectory samples", [(vehicle, end)], options)
-    times, values = scenario.inputs(vehicle, end)
+    times, values = scenario.inputs(vehicle, end, dt=step)
     trajectory = _core.simulate_one(vehicle.core, times, values, options)
     return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory))
 
@@ -446,7 +446,7 @@ def simulate_batch(
     _reserve_trajectories("batch trajectories", zip([v for v, _ in pairs], ends), options)
     jobs = []
     for (vehicle, scenario), (end, _, _) in zip(pairs, resolved):
-        times, values = scenario.inputs(vehicle, end)
+        times, values = scenario.inputs(vehicle, end, dt=step)
         jobs.append((vehicle.core, times, values, end))
     runs = _core.simulate_batch(jobs, options, threads=n_threads)
     results = []

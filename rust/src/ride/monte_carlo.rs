@@ -61,21 +61,21 @@ impl MonteCarlo {
             if !(v.is_finite() && v > 0.0) {
                 return Err(KdsError::invalid_input(
                     name,
-                    format!("must be finite and > 0 s, got {v}"),
+                    format!("must be finite and > 0 s, got {v:?}"),
                 ));
             }
         }
         if !(self.warmup.is_finite() && self.warmup >= 0.0) {
             return Err(KdsError::invalid_input(
                 "warmup",
-                format!("must be finite and >= 0 s, got {}", self.warmup),
+                format!("must be finite and >= 0 s, got {:?}", self.warmup),
             ));
         }
         if self.duration < 10.0 * self.dt {
             return Err(KdsError::invalid_input(
                 "duration",
                 format!(
-                    "must span at least 10 steps of dt = {} s, got {} s",
+                    "must span at least 10 steps of dt = {:?} s, got {:?} s",
                     self.dt, self.duration
                 ),
             ));
@@ -85,7 +85,7 @@ impl MonteCarlo {
             return Err(KdsError::invalid_input(
                 "duration",
                 format!(
-                    "warm-up + duration = {} s at dt = {} s is {samples:.3e} samples per seed, \
+                    "warm-up + duration = {:?} s at dt = {:?} s is {samples:.3e} samples per seed, \
                      over the limit {MAX_SAMPLES} (each seed's road is held in memory)",
                     self.warmup + self.duration,
                     self.dt
