@@ -9,20 +9,29 @@
 //!                                                  [ −s S,          sV_c0/E + Y(s) + H_l ]]
 //! ```
 //!
-//! (n_q + 4 = 15 unknowns, 7 for the VCS), LU-factorized on the stack. The pressure rows and
-//! columns are scaled by σ = √(k_t R) so that pivots compare like with like; every constant factor
-//! is added back, so `log_abs_det` is log|det T(s)| of the 26×26 matrix itself. Jacobi's formula
+//! (n_q + 4 = 15 unknowns, 7 for the VCS), LU-factorized on the stack. Jacobi's formula
 //! d/ds log det T = tr(X⁻¹ X′) gives the Newton step of the root search.
 //!
-//! Poles. Y(s) of one circuit is (d/b) I₂ − J₂ / u(s) with u = b (2a + b C_a s), where [a b; c d]
-//! is the transmission matrix chamber → accumulator of one line (valve included). det T has a
-//! simple pole (per circuit) at every zero of u; for lumped lines u = (Ls + R)(2 + (Ls + R) C_a s),
-//! i.e. the poles 2 y_p + y_a = 0 and L s + R = 0. The root count in a disk is therefore
-//! wind(det T) + 2·wind(u): zeros minus poles, plus poles (u is entire, so its winding counts its
-//! zeros), and det T·u² = det(sI − A₃₂)·const is the 32×32 characteristic polynomial.
+//! Poles. Y(s) of one circuit is (d/b) I₂ − J₂ / u(s) with u = b w, w = 2a + b C_a s, where
+//! [a b; c d] is the transmission matrix chamber → accumulator of one line (valve included).
+//! det T has a simple pole (per circuit) at every zero of u; for lumped lines
+//! u = (Ls + R)(2 + (Ls + R) C_a s), i.e. the poles 2 y_p + y_a = 0 and L s + R = 0.
+//!
+//! The entire function F(s) = det T(s) · u(s)². On the sum and difference of a circuit's two
+//! chambers Y acts as α − 2β = (2c + d C_a s)/w and α = d/b (a d − b c = 1), so multiplying the
+//! sum row by w and the difference row by b leaves a matrix X̃(s) without poles, and
+//! det X̃ = 4 u² det X. Every evaluation factorizes X̃: F is finite at the poles of Y (a root
+//! of F may sit on one: the lossless line's s = 0), its zeros are the eigenvalues of the 32×32
+//! A for lumped lines (F = det(sI − A₃₂) · const) and the winding of F on a contour counts the
+//! roots inside; det T = F / u² is recovered for `log_abs_det` and the landscape.
+//!
+//! Scaling. The pressure columns are scaled by σ = √(k_t Z), Z = |R + L ω_t| the line's
+//! impedance at the wheel-hop frequency ω_t = √(k_t/m_u) (positive even for lossless lines), and
+//! the transformed rows so that pivots compare like with like; every constant factor is added
+//! back, so `log_abs_det` is log|det T(s)| of the 26×26 matrix itself.
 
 use crate::error::{KdsError, Result};
-use crate::model::{Model, N_CHAMBERS};
+use crate::model::{Model, N_CHAMBERS, WHEEL};
 use nalgebra::DMatrix;
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;
@@ -77,20 +86,34 @@ impl Lines {
 struct TwoPort {
     a: C64,
     b: C64,
+    c: C64,
     d: C64,
     da: C64,
     db: C64,
+    dc: C64,
     dd: C64,
 }
 
-/// The circuit admittance Y = α I₂ − β J₂ of one circuit at s, α' and β', and the accumulator
-/// transfer P_acc = γ (P_j + P_k).
+/// One circuit at s, pole-free: the difference row's factor b and entry d, the sum row's
+/// factor w = 2a + b C_a s and entry w (α − 2β) = 2c + d C_a s, each with its s-derivative.
+#[derive(Clone, Copy, Debug)]
+struct Circuit {
+    b: C64,
+    d: C64,
+    w: C64,
+    y_sum: C64,
+    db: C64,
+    dd: C64,
+    dw: C64,
+    dy_sum: C64,
+}
+
+/// The circuit admittance Y = α I₂ − β J₂ of one circuit at s and the accumulator transfer
+/// P_acc = γ (P_j + P_k).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Admittance {
     pub alpha: C64,
     pub beta: C64,
-    pub dalpha: C64,
-    pub dbeta: C64,
     pub gamma: C64,
 }
 
@@ -118,8 +141,11 @@ pub struct ModalSystem {
     unit_inertance: f64,
     unit_resistance: f64,
     unit_compliance: f64,
-    /// Pressure scaling σ and log of the constant factor det(M⁻¹) det(Ẽ) σ^(−2 n_p).
+    /// Pressure-column scaling σ, the scalings of the difference and sum rows of X̃, and log of
+    /// the constant factor of F = det T u² over det X̃.
     sigma: f64,
+    diff_row_scale: f64,
+    sum_row_scale: f64,
     log_scale: f64,
 }
 
@@ -240,6 +266,8 @@ impl ModalSystem {
             unit_resistance: 0.0,
             unit_compliance: 0.0,
             sigma: 1.0,
+            diff_row_scale: 1.0,
+            sum_row_scale: 1.0,
             log_scale: 0.0,
         };
         let (m, c, k) = (
@@ -292,9 +320,18 @@ impl ModalSystem {
         self.unit_inertance = p.rho / area;
         self.unit_resistance = hy.pipe_resistance / p.l_p;
         self.unit_compliance = area / hy.bulk_modulus;
-        self.sigma = (model.tyre_rate * hy.resistance).sqrt();
-        let n_p = self.n_p as f64;
-        self.log_scale += n_p * (-self.chamber_compliance.ln()) - 2.0 * n_p * self.sigma.ln();
+        // The line impedance at the wheel-hop frequency: the resistance alone is 0 for lossless
+        // lines (R_v = μ = 0), which made σ = 0 and every X singular.
+        let wheel_hop = (model.tyre_rate / self.mass[WHEEL]).sqrt();
+        let impedance = hy.resistance.hypot(hy.inertance * wheel_hop);
+        self.sigma = (model.tyre_rate * impedance).sqrt();
+        // The difference row carries b ≈ Z, the sum row w ≈ 2 at low frequency.
+        self.diff_row_scale = self.sigma / impedance;
+        self.sum_row_scale = self.sigma / 2.0;
+        let circuits = (self.n_p / 2) as f64;
+        self.log_scale -= self.n_p as f64 * (self.chamber_compliance.ln() + self.sigma.ln())
+            + circuits * (self.diff_row_scale.ln() + self.sum_row_scale.ln())
+            + 4f64.ln();
     }
 
     /// Size of X(s): n_q + 4 (KDS) or n_q.
@@ -312,9 +349,11 @@ impl ModalSystem {
             Lines::Lumped => TwoPort {
                 a: ONE,
                 b: self.inertance * s + self.resistance,
+                c: ZERO,
                 d: ONE,
                 da: ZERO,
                 db: C64::new(self.inertance, 0.0),
+                dc: ZERO,
                 dd: ZERO,
             },
             Lines::Distributed => {
@@ -334,9 +373,11 @@ impl ModalSystem {
                 TwoPort {
                     a: ch + rv * ys,
                     b: zs + rv * ch,
+                    c: ys,
                     d: ch,
                     da: dch * dg + rv * dys,
                     db: dzs + rv * dch * dg,
+                    dc: dys,
                     dd: dch * dg,
                 }
             }
@@ -358,24 +399,34 @@ impl ModalSystem {
         (t.b * w, t.db * w + t.b * dw)
     }
 
-    /// One circuit's admittance at s (and its derivative), with the accumulator transfer.
-    pub(super) fn admittance(&self, s: C64) -> Admittance {
+    /// One circuit's pole-free row factors and entries at s.
+    fn circuit(&self, s: C64) -> Circuit {
         let t = self.two_port(s);
         let ca = self.acc_compliance;
-        let w = 2.0 * t.a + t.b * ca * s;
-        let dw = 2.0 * t.da + t.db * ca * s + t.b * ca;
-        let u = t.b * w;
-        let du = t.db * w + t.b * dw;
+        Circuit {
+            b: t.b,
+            d: t.d,
+            w: 2.0 * t.a + t.b * ca * s,
+            y_sum: 2.0 * t.c + t.d * ca * s,
+            db: t.db,
+            dd: t.dd,
+            dw: 2.0 * t.da + t.db * ca * s + t.b * ca,
+            dy_sum: 2.0 * t.dc + t.dd * ca * s + t.d * ca,
+        }
+    }
+
+    /// One circuit's admittance at s, with the accumulator transfer.
+    pub(super) fn admittance(&self, s: C64) -> Admittance {
+        let t = self.two_port(s);
+        let w = 2.0 * t.a + t.b * self.acc_compliance * s;
         Admittance {
             alpha: t.d / t.b,
-            beta: ONE / u,
-            dalpha: (t.dd * t.b - t.d * t.db) / (t.b * t.b),
-            dbeta: -du / (u * u),
+            beta: ONE / (t.b * w),
             gamma: ONE / w,
         }
     }
 
-    /// Fill σ-scaled X(s) (and X'(s) when `deriv`) into the leading dim×dim blocks.
+    /// Fill the scaled X̃(s) (and X̃'(s) when `deriv`) into the leading dim×dim blocks.
     fn fill(&self, s: C64, x: &mut Mat, dx: Option<&mut Mat>) {
         let nq = self.n_q;
         let s2 = s * s;
@@ -386,9 +437,9 @@ impl ModalSystem {
             }
             row[i] += s2 * self.mass[i];
         }
-        let adm = self.has_hydraulics().then(|| self.admittance(s));
-        if let Some(y) = &adm {
-            self.fill_hydraulic(s, y, x);
+        let circuit = self.has_hydraulics().then(|| self.circuit(s));
+        if let Some(c) = &circuit {
+            self.fill_hydraulic(s, c, x, false);
         }
         if let Some(d) = dx {
             for (i, row) in d.iter_mut().enumerate().take(nq) {
@@ -397,99 +448,135 @@ impl ModalSystem {
                 }
                 row[i] += 2.0 * s * self.mass[i];
             }
-            if let Some(y) = &adm {
-                self.fill_hydraulic_derivative(y, d);
+            if let Some(c) = &circuit {
+                self.fill_hydraulic(s, c, d, true);
             }
         }
     }
 
-    /// The coupling blocks −G σ, −s S σ and the σ²-scaled pressure block of X(s).
-    fn fill_hydraulic(&self, s: C64, y: &Admittance, x: &mut Mat) {
+    /// The hydraulic blocks of X̃(s) (or of X̃'(s) when `deriv`): the columns −G σ, and per
+    /// circuit (chambers k, k + 2) the sum row × w and the difference row × b of the pressure
+    /// rows [−s S, s V_c0/E + Y + H_l], scaled.
+    fn fill_hydraulic(&self, s: C64, c: &Circuit, x: &mut Mat, deriv: bool) {
         let (nq, np, sig) = (self.n_q, self.n_p, self.sigma);
         for (row, g) in x.iter_mut().zip(&self.g).take(nq) {
             for (v, g) in row[nq..nq + np].iter_mut().zip(g) {
-                *v = C64::new(-g * sig, 0.0);
+                *v = if deriv { ZERO } else { C64::new(-g * sig, 0.0) };
             }
         }
-        for (i, (row, s_row)) in x[nq..nq + np].iter_mut().zip(&self.s).enumerate() {
-            for (v, sv) in row[..nq].iter_mut().zip(s_row) {
-                *v = -s * (sv * sig);
-            }
-            for (j, v) in row[nq..nq + np].iter_mut().enumerate() {
-                let mut e = C64::new(self.leak[i][j], 0.0);
-                if i % 2 == j % 2 {
-                    e -= y.beta;
+        for k in 0..np / 2 {
+            // (row, signs on chambers k and k + 2, factor, its entry on the circuit, row scale)
+            let rows = [
+                (k, 1.0, c.w, c.dw, c.y_sum, c.dy_sum, self.sum_row_scale),
+                (k + 2, -1.0, c.b, c.db, c.d, c.dd, self.diff_row_scale),
+            ];
+            for (r, sign, f, df, y, dy, scale) in rows {
+                let combine = |m_k: f64, m_k2: f64| m_k + sign * m_k2;
+                let row = &mut x[nq + r];
+                for (j, v) in row[..nq].iter_mut().enumerate() {
+                    let s_j = combine(self.s[k][j], self.s[k + 2][j]) * scale;
+                    *v = -s_j * if deriv { df * s + f } else { f * s };
                 }
-                if i == j {
-                    e += y.alpha + s * self.chamber_compliance;
+                for j in 0..np {
+                    let leak = combine(self.leak[k][j], self.leak[k + 2][j]);
+                    let on_circuit = if j == k {
+                        1.0
+                    } else if j == k + 2 {
+                        sign
+                    } else {
+                        0.0
+                    };
+                    let cc = self.chamber_compliance;
+                    let e = if deriv {
+                        df * leak + on_circuit * (df * s * cc + f * cc + dy)
+                    } else {
+                        f * leak + on_circuit * (f * s * cc + y)
+                    };
+                    row[nq + j] = e * (scale * sig);
                 }
-                *v = e * (sig * sig);
             }
         }
     }
 
-    /// The hydraulic blocks of X'(s).
-    fn fill_hydraulic_derivative(&self, y: &Admittance, d: &mut Mat) {
-        let (nq, np, sig) = (self.n_q, self.n_p, self.sigma);
-        for row in d.iter_mut().take(nq) {
-            row[nq..nq + np].fill(ZERO);
-        }
-        for (i, (row, s_row)) in d[nq..nq + np].iter_mut().zip(&self.s).enumerate() {
-            for (v, sv) in row[..nq].iter_mut().zip(s_row) {
-                *v = C64::new(-sv * sig, 0.0);
-            }
-            for (j, v) in row[nq..nq + np].iter_mut().enumerate() {
-                let mut e = ZERO;
-                if i % 2 == j % 2 {
-                    e -= y.dbeta;
-                }
-                if i == j {
-                    e += y.dalpha + self.chamber_compliance;
-                }
-                *v = e * (sig * sig);
-            }
-        }
-    }
-
-    /// log|det(sI − Â(s))| (−∞ at an exact singularity).
-    pub fn log_abs_det(&self, s: C64) -> f64 {
-        self.eval_phase(s).log_abs
-    }
-
-    /// log|det T| and its phase, without the derivative (the argument principle's samples).
-    pub fn eval_phase(&self, s: C64) -> Eval {
-        let mut x = [[ZERO; MAX_DIM]; MAX_DIM];
-        let mut perm = [0usize; MAX_DIM];
-        self.fill(s, &mut x, None);
-        let (log_abs, phase) = lu(&mut x, self.dim(), &mut perm);
-        Eval {
-            log_abs: log_abs + self.log_scale,
-            phase,
-            dlog: ZERO,
-        }
-    }
-
-    /// log|det T|, its phase and d/ds log det T = tr(T⁻¹ T') (Jacobi's formula, on X).
-    pub fn eval(&self, s: C64) -> Eval {
+    /// LU of X̃(s): log|F|, its phase, and d/ds log F = tr(X̃⁻¹ X̃') when `deriv`.
+    fn factor(&self, s: C64, deriv: bool) -> Eval {
         let n = self.dim();
         let mut x = [[ZERO; MAX_DIM]; MAX_DIM];
-        let mut dx = [[ZERO; MAX_DIM]; MAX_DIM];
         let mut perm = [0usize; MAX_DIM];
-        self.fill(s, &mut x, Some(&mut dx));
-        let (log_abs, phase) = lu(&mut x, n, &mut perm);
         let mut trace = ZERO;
-        if log_abs.is_finite() {
-            // tr(X⁻¹ X') column by column: entry j of X⁻¹ (column j of X').
-            trace = (0..n).fold(ZERO, |acc, j| {
-                let col: [C64; MAX_DIM] = std::array::from_fn(|i| dx[i][j]);
-                acc + lu_solve(&x, n, &perm, &col)[j]
-            });
+        if deriv {
+            let mut dx = [[ZERO; MAX_DIM]; MAX_DIM];
+            self.fill(s, &mut x, Some(&mut dx));
+            let (log_abs, phase) = lu(&mut x, n, &mut perm);
+            if log_abs.is_finite() {
+                // tr(X̃⁻¹ X̃') column by column: entry j of X̃⁻¹ (column j of X̃').
+                trace = (0..n).fold(ZERO, |acc, j| {
+                    let col: [C64; MAX_DIM] = std::array::from_fn(|i| dx[i][j]);
+                    acc + lu_solve(&x, n, &perm, &col)[j]
+                });
+            }
+            return Eval {
+                log_abs: log_abs + self.log_scale,
+                phase,
+                dlog: trace,
+            };
         }
+        self.fill(s, &mut x, None);
+        let (log_abs, phase) = lu(&mut x, n, &mut perm);
         Eval {
             log_abs: log_abs + self.log_scale,
             phase,
             dlog: trace,
         }
+    }
+
+    /// F(s) = det T(s) u(s)², entire: log|F| (−∞ at an exact root), its phase and d/ds log F.
+    /// Its zeros are the roots the search finds (for lumped lines: the eigenvalues of A).
+    pub fn eval_entire(&self, s: C64) -> Eval {
+        self.factor(s, true)
+    }
+
+    /// log|F| and its phase, without the derivative (the argument principle's samples).
+    pub fn eval_entire_phase(&self, s: C64) -> Eval {
+        self.factor(s, false)
+    }
+
+    /// det T = F / u² from F (log|det T| = +∞ at a pole of Y).
+    fn divide_poles(&self, s: C64, f: Eval, deriv: bool) -> Eval {
+        if !self.has_hydraulics() {
+            return f;
+        }
+        let (u, du) = self.pole_function_and_derivative(s);
+        if u == ZERO {
+            let inf = f64::INFINITY;
+            return Eval {
+                log_abs: inf,
+                phase: ONE,
+                dlog: C64::new(inf, inf),
+            };
+        }
+        let unit = u / u.norm();
+        Eval {
+            log_abs: f.log_abs - 2.0 * u.norm().ln(),
+            phase: f.phase / (unit * unit),
+            dlog: if deriv { f.dlog - 2.0 * du / u } else { ZERO },
+        }
+    }
+
+    /// log|det(sI − Â(s))| (−∞ at an exact root, +∞ at a pole of Y).
+    pub fn log_abs_det(&self, s: C64) -> f64 {
+        self.eval_phase(s).log_abs
+    }
+
+    /// log|det T| and its phase, without the derivative.
+    pub fn eval_phase(&self, s: C64) -> Eval {
+        self.divide_poles(s, self.factor(s, false), false)
+    }
+
+    /// log|det T|, its phase and d/ds log det T = tr(T⁻¹ T') (Jacobi's formula, on X̃, less
+    /// 2 u'/u).
+    pub fn eval(&self, s: C64) -> Eval {
+        self.divide_poles(s, self.factor(s, true), true)
     }
 
     /// Null vector [q; p] of X at a root s (one step of inverse iteration), p in Pa.
@@ -511,10 +598,59 @@ impl ModalSystem {
                 *c /= big;
             }
         }
-        for c in v.iter_mut().take(n).skip(self.n_q) {
+        self.unscale(&mut v);
+        v
+    }
+
+    /// Pressures back in Pa, after the largest component was scaled to 1.
+    fn unscale(&self, v: &mut [C64; MAX_DIM]) {
+        for c in v.iter_mut().take(self.dim()).skip(self.n_q) {
             *c *= self.sigma;
         }
-        v
+    }
+
+    /// `m` independent null vectors of X̃ at a root of multiplicity m (the right singular
+    /// vectors of the m smallest singular values); the one of [`ModalSystem::null_vector`] for
+    /// a simple root.
+    pub(super) fn null_vectors(&self, s: C64, m: usize) -> Vec<[C64; MAX_DIM]> {
+        let n = self.dim();
+        if m <= 1 {
+            return vec![self.null_vector(s)];
+        }
+        let mut x = [[ZERO; MAX_DIM]; MAX_DIM];
+        self.fill(s, &mut x, None);
+        let svd = DMatrix::from_fn(n, n, |i, j| x[i][j]).svd(false, true);
+        let Some(v_t) = svd.v_t else {
+            return vec![self.null_vector(s); m];
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
+        order
+            .into_iter()
+            .take(m.min(n))
+            .map(|k| {
+                let mut v = [ZERO; MAX_DIM];
+                for (j, c) in v.iter_mut().enumerate().take(n) {
+                    *c = v_t[(k, j)].conj();
+                }
+                let big = v.iter().map(|c| c.norm()).fold(0.0, f64::max);
+                for c in v.iter_mut().take(n) {
+                    *c /= big;
+                }
+                self.unscale(&mut v);
+                v
+            })
+            .collect()
+    }
+
+    /// The line flows (chamber → line) of a mode [q; p] at s, from each chamber's continuity
+    /// V_c0/E s p = S s q − H_l p − Q: valid at a pole of Y as well.
+    pub(super) fn line_flows(&self, s: C64, q: &[C64], p: &[C64; 4]) -> [C64; 4] {
+        std::array::from_fn(|i| {
+            let displaced: C64 = self.s[i].iter().zip(q).map(|(a, b)| *a * b).sum();
+            let leaked: C64 = self.leak[i].iter().zip(p).map(|(a, b)| *a * b).sum();
+            s * displaced - s * self.chamber_compliance * p[i] - leaked
+        })
     }
 }
 

@@ -182,22 +182,30 @@ pub(super) fn is_real(s: C64) -> bool {
 
 /// The mode at root s of det T: null vector of X, then the line flows and accumulator pressures.
 pub fn mode_at(sys: &ModalSystem, model: &Model, s: C64) -> Mode {
-    let v = sys.null_vector(s);
+    modes_at(sys, model, s, 1).remove(0)
+}
+
+/// The `m` modes at a root of multiplicity m (one per independent null vector of X).
+pub fn modes_at(sys: &ModalSystem, model: &Model, s: C64, m: usize) -> Vec<Mode> {
     let nq = sys.n_q;
-    let mut mv = ModeVector::zero();
-    mv.q[..nq].copy_from_slice(&v[..nq]);
-    if sys.has_hydraulics() {
-        mv.chambers.copy_from_slice(&v[nq..nq + 4]);
-        let y = sys.admittance(s);
-        for c in 0..2 {
-            let (j, k) = (c, c + 2);
-            let sum = mv.chambers[j] + mv.chambers[k];
-            mv.accumulators[c] = y.gamma * sum;
-            mv.flows[j] = y.alpha * mv.chambers[j] - y.beta * sum;
-            mv.flows[k] = y.alpha * mv.chambers[k] - y.beta * sum;
-        }
-    }
-    build_mode(model, s, &mv, sys)
+    sys.null_vectors(s, m)
+        .iter()
+        .map(|v| {
+            let mut mv = ModeVector::zero();
+            mv.q[..nq].copy_from_slice(&v[..nq]);
+            if sys.has_hydraulics() {
+                mv.chambers.copy_from_slice(&v[nq..nq + 4]);
+                mv.flows = sys.line_flows(s, &mv.q[..nq], &mv.chambers);
+                let gamma = sys.admittance(s).gamma;
+                for c in 0..2 {
+                    let sum = mv.chambers[c] + mv.chambers[c + 2];
+                    // γ = 1/w is infinite only at a pole of the accumulator node itself.
+                    mv.accumulators[c] = if gamma.is_finite() { gamma * sum } else { ZERO };
+                }
+            }
+            build_mode(model, s, &mv, sys)
+        })
+        .collect()
 }
 
 /// Kinetic energy ½ m_j |λ q_j|² of each mechanical coordinate.

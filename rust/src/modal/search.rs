@@ -1,15 +1,20 @@
 //! The certified root search: every root of det(sI − Â(s)) in a natural-frequency band.
 //!
-//! Seeds come from the lumped eigenvalues, the minima of the log|det| landscape and (on a
-//! refinement) the neighbourhoods of the poles of Y(s) and of the roots already found; Newton
-//! with Jacobi's derivative polishes them, deflating the roots already known. The argument
-//! principle then counts the roots inside the band's contour(s): winding of det T (zeros minus
-//! poles) plus the poles, i.e. twice the winding of the entire pole function u(s). A count that
-//! differs from the roots found refines the landscape (2×, 4×) before giving up.
+//! The search works on F(s) = det T(s) u(s)², entire (no poles of Y), whose zeros are the
+//! roots: for lumped lines exactly the eigenvalues of A, including those that sit on a pole of
+//! Y (the lossless line's s = 0). Seeds come from the lumped eigenvalues and the minima of the
+//! log|F| landscape; Newton with Jacobi's derivative polishes them, deflating the roots already
+//! known. Each root is certified by the argument principle on a small circle around it, which
+//! gives its multiplicity (a double root at 0 for zero springs; a cluster of the two
+//! near-identical circuits' roots counts as such). The argument principle on the band's
+//! contour(s) then counts every root inside (the winding of F: winding of det T, zeros minus
+//! poles, plus the 2 · wind(u) poles); a contour that meets a root moves off it. A count that
+//! differs from the roots found refines: seeds around the roots, finer landscapes (2×, 4×) and
+//! landscapes on the sub-bands whose own count disagrees, before giving up with the sub-band.
 
 use super::characteristic::{Lines, ModalSystem, ONE, ZERO};
 use super::landscape::{radius, Landscape, DEFAULT_GRID};
-use super::modes::{eigen, is_real, mode_at, Mode};
+use super::modes::{eigen, is_real, modes_at, Mode};
 use crate::error::{KdsError, Result};
 use crate::model::Model;
 use num_complex::Complex64 as C64;
@@ -95,7 +100,7 @@ pub fn det_search(model: &Model, lines: Lines, opts: &SearchOptions) -> Result<S
 }
 
 /// Every root of det(sI − Â(s)) with natural frequency in the band, seeded from `seeds`
-/// (e.g. the lumped eigenvalues) and from the minima of log|det| on a grid, certified by
+/// (e.g. the lumped eigenvalues) and from the minima of log|F| on a grid, certified by
 /// the argument principle.
 pub fn search(
     sys: &ModalSystem,
@@ -109,44 +114,56 @@ pub fn search(
         region: opts.region(),
         r_lo: radius(opts.f_lo),
         r_hi: radius(opts.f_hi),
-        upper: Vec::new(),
+        roots: Vec::new(),
         iters: 0,
     };
     state.seed_from(seeds);
     let mut level = 0;
     let count = loop {
         let n = opts.grid << level;
-        // Lightly damped line modes of the distributed model sit next to poles of Y, where the
-        // landscape's minimum hides beside the pole's spike: seed around each pole too.
-        if level > 0 && sys.has_hydraulics() {
-            state.seed_around_poles_and_roots(n);
+        if level > 0 {
+            state.seed_around_roots();
         }
-        state.seed_from_landscape(n);
-        let count = state.count()?;
-        if count.total() == count.roots.len() as i64 {
+        state.seed_from_landscape(n, state.r_hi);
+        let mut count = state.count()?;
+        if level > 0 && count.total() != count.found() {
+            // Finer grids on the sub-bands whose own count disagrees.
+            for (lo, hi) in state.deficient_sub_bands(&count)? {
+                state.seed_from_annulus(n, lo, hi);
+            }
+            count = state.count()?;
+        }
+        if count.total() == count.found() {
             break count;
         }
         if level == REFINEMENTS {
+            let where_ = match state.deficient_sub_bands(&count)?.first() {
+                Some((lo, hi)) => format!(
+                    ", missing between {:.4} and {:.4} Hz",
+                    lo / (2.0 * PI),
+                    hi / (2.0 * PI)
+                ),
+                None => String::new(),
+            };
             return Err(KdsError::Convergence {
                 region: state.region,
                 reason: format!(
                     "the argument principle counts {} roots (winding {} + {} poles) but the \
-                     search found {} (landscape grids up to {n}×{n})",
+                     search found {} (landscape grids up to {n}×{n}){where_}; a larger grid, \
+                     another band or lines='lumped' may certify it",
                     count.total(),
                     count.winding,
                     count.poles,
-                    count.roots.len()
+                    count.found()
                 ),
             });
         }
         level += 1;
     };
-    let mut modes: Vec<Mode> = count
-        .roots
-        .iter()
-        .filter(|r| r.im >= 0.0)
-        .map(|r| mode_at(sys, model, *r))
-        .collect();
+    let mut modes: Vec<Mode> = Vec::new();
+    for root in state.roots.iter().filter(|r| count.contains(r.z)) {
+        modes.extend(modes_at(sys, model, root.z, root.multiplicity()));
+    }
     modes.sort_by(|a, b| a.eigenvalue.norm().total_cmp(&b.eigenvalue.norm()));
     Ok(SearchResult {
         roots: count.roots,
@@ -158,18 +175,47 @@ pub fn search(
     })
 }
 
-/// The roots found so far (upper half-plane members) and the work spent.
+/// Relative radius of the circle that certifies one root (and so merges a cluster below it).
+const CLUSTER: f64 = 1e-6;
+
+/// One root found (its upper member; real roots exactly real), with the circle |s − z| = ρ that
+/// certified its multiplicity (zeros of F inside).
+#[derive(Clone, Copy, Debug)]
+struct Root {
+    z: C64,
+    certified: Option<(f64, usize)>,
+}
+
+impl Root {
+    /// The certified multiplicity (1 until certified).
+    fn multiplicity(&self) -> usize {
+        self.certified.map_or(1, |(_, m)| m)
+    }
+
+    /// Both members of the root, each as often as its multiplicity.
+    fn members(&self) -> impl Iterator<Item = C64> + '_ {
+        let pair = if self.z.im != 0.0 {
+            vec![self.z, self.z.conj()]
+        } else {
+            vec![self.z]
+        };
+        (0..self.multiplicity()).flat_map(move |_| pair.clone())
+    }
+}
+
+/// The roots found so far and the work spent.
 struct Search<'a> {
     sys: &'a ModalSystem,
     region: String,
     r_lo: f64,
     r_hi: f64,
-    upper: Vec<C64>,
+    roots: Vec<Root>,
     iters: usize,
 }
 
 /// The argument-principle count on the band's contour(s), with the roots found inside.
 struct Count {
+    /// Every root inside, both members, with multiplicity, sorted by |s|.
     roots: Vec<C64>,
     winding: i64,
     poles: i64,
@@ -180,10 +226,18 @@ impl Count {
     fn total(&self) -> i64 {
         self.winding + self.poles
     }
+
+    fn found(&self) -> i64 {
+        self.roots.len() as i64
+    }
+
+    fn contains(&self, z: C64) -> bool {
+        z.norm() >= self.radii.0 && z.norm() <= self.radii.1
+    }
 }
 
 impl Search<'_> {
-    /// Record a root (its upper member; real roots exactly real) unless already known.
+    /// Record a candidate root unless a known root (or its certifying circle) already holds it.
     fn add(&mut self, root: C64) {
         let root = if is_real(root) {
             C64::new(root.re, 0.0)
@@ -192,22 +246,22 @@ impl Search<'_> {
         } else {
             root
         };
-        let same = |a: C64, b: C64| (a - b).norm() <= 1e-7 * (a.norm().max(b.norm())) + 1e-9;
-        if !self.upper.iter().any(|r| same(*r, root)) {
-            self.upper.push(root);
+        let same = |r: &Root| {
+            let d = (r.z - root).norm();
+            d <= 1e-7 * (r.z.norm().max(root.norm())) + 1e-9
+                || r.certified.is_some_and(|(rho, _)| d < rho)
+        };
+        if !self.roots.iter().any(same) {
+            self.roots.push(Root {
+                z: root,
+                certified: None,
+            });
         }
     }
 
-    /// Every root found, both members of each pair.
+    /// Every root found, both members, with multiplicity (the deflation of Newton).
     fn all(&self) -> Vec<C64> {
-        let mut v = Vec::new();
-        for r in &self.upper {
-            v.push(*r);
-            if r.im != 0.0 {
-                v.push(r.conj());
-            }
-        }
-        v
+        self.roots.iter().flat_map(Root::members).collect()
     }
 
     /// Newton from `seed`, deflating every root found so far; a converged root is recorded.
@@ -230,11 +284,10 @@ impl Search<'_> {
         }
     }
 
-    /// Seeds on small circles around every pole of Y near the band and every root found: roots
-    /// of the two near-identical circuits come in tight clusters, which deflated Newton separates.
-    fn seed_around_poles_and_roots(&mut self, n: usize) {
-        let mut centres = poles_near(self.sys, self.r_hi, n);
-        centres.extend(self.upper.iter().copied());
+    /// Seeds on small circles around every root found: roots of the two near-identical
+    /// circuits come in tight clusters, which deflated Newton separates.
+    fn seed_around_roots(&mut self) {
+        let centres: Vec<C64> = self.roots.iter().map(|r| r.z).collect();
         for p in centres {
             for (k, size) in [1e-5, 1e-3, 1e-2].iter().enumerate() {
                 for q in 0..4 {
@@ -245,45 +298,159 @@ impl Search<'_> {
         }
     }
 
-    /// Deflated Newton from every minimum of the n × n log|det| landscape.
-    fn seed_from_landscape(&mut self, n: usize) {
+    /// Deflated Newton from every minimum of the n × n log|F| landscape of radius r.
+    fn seed_from_landscape(&mut self, n: usize, r: f64) {
         let sys = self.sys;
-        let land = Landscape::of(|s| sys.log_abs_det(s), self.r_hi, n);
+        let land = Landscape::of(|s| sys.eval_entire_phase(s).log_abs, r, n);
         for seed in land.minima() {
             self.polish(seed);
         }
     }
 
+    /// Deflated Newton from the minima of an n × n log|F| grid on the upper half of the annulus
+    /// lo ≤ |s| ≤ hi, in polar coordinates (angle π/2 … π + a margin to the right).
+    fn seed_from_annulus(&mut self, n: usize, lo: f64, hi: f64) {
+        let sys = self.sys;
+        let point = |i: usize, j: usize| {
+            let t = |k: usize| k as f64 / (n - 1) as f64;
+            let rad = lo + (hi - lo) * t(i);
+            C64::from_polar(rad, PI * (0.45 + 0.55 * t(j)))
+        };
+        let values: Vec<f64> = (0..n * n)
+            .map(|k| sys.eval_entire_phase(point(k / n, k % n)).log_abs)
+            .collect();
+        let at = |i: usize, j: usize| values[i * n + j];
+        for i in 1..n - 1 {
+            for j in 1..n {
+                // Column n − 1 is the real axis: its neighbour beyond is the mirror image.
+                let jj = |dj: i64| {
+                    let k = j as i64 + dj;
+                    if k >= n as i64 {
+                        n - 2
+                    } else {
+                        k as usize
+                    }
+                };
+                let v = at(i, j);
+                let minimum = (-1i64..=1).all(|di| {
+                    (-1i64..=1).all(|dj| {
+                        (di == 0 && dj == 0) || v <= at((i as i64 + di) as usize, jj(dj))
+                    })
+                });
+                if minimum {
+                    self.polish(point(i, j));
+                }
+            }
+        }
+    }
+
+    /// Certify every root near the band that is not yet certified, or whose circle now reaches
+    /// a neighbour: its multiplicity is the winding of F on a small circle around it (0: not a
+    /// root, dropped).
+    fn certify_roots(&mut self) {
+        let (lo, hi) = (0.99 * self.r_lo, 1.01 * self.r_hi);
+        let mut k = 0;
+        while k < self.roots.len() {
+            let root = self.roots[k];
+            if root.z.norm() < lo || root.z.norm() > hi {
+                k += 1;
+                continue;
+            }
+            // Disjoint circles: at most 0.3 × the distance to any other root or own conjugate.
+            let mut gap = f64::INFINITY;
+            for (j, other) in self.roots.iter().enumerate() {
+                if j != k {
+                    gap = gap.min((other.z - root.z).norm()).min((other.z.conj() - root.z).norm());
+                }
+            }
+            if root.z.im != 0.0 {
+                gap = gap.min(2.0 * root.z.im);
+            }
+            let rho = (CLUSTER * root.z.norm().max(1.0)).min(0.3 * gap);
+            if root.certified.is_some_and(|(r, _)| r <= rho) {
+                k += 1;
+                continue;
+            }
+            let sys = self.sys;
+            let phase = |s: C64| {
+                let e = sys.eval_entire_phase(s);
+                e.log_abs.is_finite().then_some(e.phase)
+            };
+            // A circle through another (unknown) root fails: try smaller ones.
+            let counted = [1.0, 0.37, 0.11]
+                .iter()
+                .find_map(|f| winding(&phase, root.z, rho * f, 16, &self.region).ok());
+            match counted {
+                Some(0) => {
+                    self.roots.remove(k);
+                }
+                Some(m) => {
+                    self.roots[k].certified = Some((rho, m.max(1) as usize));
+                    k += 1;
+                }
+                None => k += 1,
+            }
+        }
+    }
+
+    /// A radius near r clear of every root found (by more than its certifying circle), moving
+    /// outward (`outward`) or inward so that a root on the band edge stays in the band.
+    fn clear_radius(&self, r: f64, outward: bool) -> f64 {
+        let mut r = r;
+        for _ in 0..64 {
+            let blocking = self.roots.iter().find(|z| {
+                let rho = z.certified.map_or(CLUSTER * z.z.norm().max(1.0), |(rho, _)| rho);
+                (z.z.norm() - r).abs() <= 2.0 * rho + 1e-9 * r
+            });
+            match blocking {
+                None => break,
+                Some(z) => {
+                    let rho = z.certified.map_or(CLUSTER * z.z.norm().max(1.0), |(rho, _)| rho);
+                    let step = 3.0 * rho + 1e-8 * r;
+                    r = if outward {
+                        z.z.norm() + step
+                    } else {
+                        (z.z.norm() - step).max(0.0)
+                    };
+                }
+            }
+        }
+        r
+    }
+
+    /// Windings on a circle near r clear of the roots: moved a little further each time an
+    /// unknown root or a pole of Y meets it.
+    fn windings_near(&self, r: f64, outward: bool) -> Result<(f64, i64, i64)> {
+        let mut r = self.clear_radius(r, outward);
+        let mut last = None;
+        for k in 0..6 {
+            match self.windings(r) {
+                Ok((w, p)) => return Ok((r, w, p)),
+                Err(e) => last = Some(e),
+            }
+            let step = 1e-4 * (k + 1) as f64 * r;
+            r = self.clear_radius(if outward { r + step } else { r - step }, outward);
+        }
+        Err(last.unwrap_or_else(|| KdsError::Convergence {
+            region: self.region.clone(),
+            reason: "no contour clear of the roots".into(),
+        }))
+    }
+
     /// The argument-principle count on radii kept clear of every root found (a root on the
     /// contour breaks the count), and the roots found between them.
-    fn count(&self) -> Result<Count> {
-        let roots_all = self.all();
-        let nudge = |r: f64| {
-            let mut r = r;
-            for _ in 0..20 {
-                if roots_all
-                    .iter()
-                    .all(|z| (z.norm() - r).abs() > 1e-6 * r.max(1.0))
-                {
-                    break;
-                }
-                r *= 1.0 + 1e-5;
-            }
-            r
-        };
-        let lo = if self.r_lo > 0.0 {
-            nudge(self.r_lo)
-        } else {
-            0.0
-        };
-        let hi = nudge(self.r_hi);
-        let (mut winding, mut poles) = self.windings(hi)?;
-        if lo > 0.0 {
-            let (w, p) = self.windings(lo)?;
+    fn count(&mut self) -> Result<Count> {
+        self.certify_roots();
+        let (hi, mut winding, mut poles) = self.windings_near(self.r_hi, true)?;
+        let mut lo = 0.0;
+        if self.r_lo > 0.0 {
+            let (r, w, p) = self.windings_near(self.r_lo, false)?;
+            lo = r;
             winding -= w;
             poles -= p;
         }
-        let mut roots: Vec<C64> = roots_all
+        let mut roots: Vec<C64> = self
+            .all()
             .into_iter()
             .filter(|r| r.norm() >= lo && r.norm() <= hi)
             .collect();
@@ -296,34 +463,72 @@ impl Search<'_> {
         })
     }
 
-    /// Winding of det T and the pole count 2 · wind(u) on the circle |s| = r.
+    /// The sub-bands (radii, rad/s) of the counted band, in eighths, that hold fewer roots found
+    /// than their own count.
+    fn deficient_sub_bands(&self, count: &Count) -> Result<Vec<(f64, f64)>> {
+        let (lo, hi) = count.radii;
+        let parts = 8;
+        let mut edges = vec![lo];
+        for k in 1..parts {
+            let (r, _, _) = self.windings_near(lo + (hi - lo) * k as f64 / parts as f64, true)?;
+            edges.push(r.clamp(lo, hi));
+        }
+        edges.push(hi);
+        let mut inner = 0;
+        let mut out = Vec::new();
+        for pair in edges.windows(2) {
+            let outer = if pair[1] >= hi {
+                count.total()
+            } else {
+                let (w, p) = self.windings(pair[1])?;
+                w + p
+            };
+            let found = count
+                .roots
+                .iter()
+                .filter(|z| z.norm() > pair[0] && z.norm() <= pair[1])
+                .count() as i64;
+            if outer - inner != found {
+                out.push((pair[0], pair[1]));
+            }
+            inner = outer;
+        }
+        Ok(out)
+    }
+
+    /// Winding of F on the circle |s| = r, split as that of det T (zeros minus poles) and the
+    /// pole count 2 · wind(u).
     fn windings(&self, r: f64) -> Result<(i64, i64)> {
         let sys = self.sys;
-        let det_phase = |s: C64| {
-            let e = sys.eval_phase(s);
+        let entire_phase = |s: C64| {
+            let e = sys.eval_entire_phase(s);
             e.log_abs.is_finite().then_some(e.phase)
         };
-        let wind = winding(&det_phase, r, &self.region)?;
+        let total = winding(&entire_phase, ZERO, r, 128, &self.region)?;
         if !sys.has_hydraulics() {
-            return Ok((wind, 0));
+            return Ok((total, 0));
         }
         let pole_phase = |s: C64| {
             let u = sys.pole_function(s);
             (u.norm() > 0.0 && u.norm().is_finite()).then(|| u / u.norm())
         };
-        Ok((wind, 2 * winding(&pole_phase, r, &self.region)?))
+        let poles = 2 * winding(&pole_phase, ZERO, r, 128, &self.region)?;
+        Ok((total - poles, poles))
     }
 }
 
-/// Newton on log det T with deflation of the roots already found. None if it diverges.
+/// Newton on log F with deflation of the roots already found. None if it diverges; a point
+/// where the steps stalled small (a multiple root) is returned too, for the certifying circle
+/// to accept or reject.
 fn newton(sys: &ModalSystem, seed: C64, known: &[C64], iters: &mut usize) -> Option<C64> {
     let mut s = seed;
     if is_real(s) {
         s.im = 0.0;
     }
+    let mut last_step = f64::INFINITY;
     for _ in 0..80 {
         *iters += 1;
-        let e = sys.eval(s);
+        let e = sys.eval_entire(s);
         if e.log_abs == f64::NEG_INFINITY {
             return Some(s);
         }
@@ -339,54 +544,35 @@ fn newton(sys: &ModalSystem, seed: C64, known: &[C64], iters: &mut usize) -> Opt
         if !(s.re.is_finite() && s.im.is_finite()) {
             return None;
         }
-        if step.norm() <= 1e-13 * s.norm() + 1e-14 {
+        last_step = step.norm();
+        if last_step <= 1e-13 * s.norm() + 1e-14 {
             return Some(s);
         }
     }
-    None
+    (last_step <= CLUSTER * 0.1 * s.norm().max(1.0)).then_some(s)
 }
 
-/// Zeros of u (poles of Y) near the band: Newton on u from the minima of log|u| on a grid.
-fn poles_near(sys: &ModalSystem, r: f64, n: usize) -> Vec<C64> {
-    let mut found: Vec<C64> = Vec::new();
-    let land = Landscape::of(|s| sys.pole_function(s).norm().ln(), r, n);
-    for mut z in land.minima() {
-        for _ in 0..60 {
-            let (u, du) = sys.pole_function_and_derivative(z);
-            if du == ZERO {
-                break;
-            }
-            let step = u / du;
-            z -= step;
-            if step.norm() <= 1e-12 * z.norm() + 1e-14 {
-                if !found
-                    .iter()
-                    .any(|p| (p - z).norm() <= 1e-8 * z.norm() + 1e-12)
-                {
-                    found.push(z);
-                }
-                break;
-            }
-        }
-    }
-    found
-}
-
-/// Winding number of `phase(s)` (unit complex numbers) around the circle |s| = r, with adaptive
-/// refinement wherever the phase turns by more than π/4 between samples.
-fn winding<F: Fn(C64) -> Option<C64>>(phase: &F, r: f64, region: &str) -> Result<i64> {
+/// Winding number of `phase(s)` (unit complex numbers) around the circle |s − centre| = r,
+/// from n0 samples with adaptive refinement wherever the phase turns by more than π/4 between
+/// samples.
+fn winding<F: Fn(C64) -> Option<C64>>(
+    phase: &F,
+    centre: C64,
+    r: f64,
+    n0: usize,
+    region: &str,
+) -> Result<i64> {
     let failure = |reason: String| KdsError::Convergence {
         region: region.to_string(),
         reason,
     };
     let sample = |t: f64| -> Result<C64> {
-        phase(C64::from_polar(r, t)).ok_or_else(|| {
+        phase(centre + C64::from_polar(r, t)).ok_or_else(|| {
             failure(format!(
-                "det T(s) is singular or undefined on the contour |s| = {r:.6e} rad/s"
+                "det T(s) is singular or undefined on the contour |s − {centre}| = {r:.6e} rad/s"
             ))
         })
     };
-    let n0 = 128;
     let mut total = 0.0;
     let mut budget = 200_000usize;
     for k in 0..n0 {
@@ -399,7 +585,7 @@ fn winding<F: Fn(C64) -> Option<C64>>(phase: &F, r: f64, region: &str) -> Result
             let d = (pb / pa).arg();
             if depth >= 40 {
                 return Err(failure(format!(
-                    "a root lies on the contour |s| = {r:.6e} rad/s"
+                    "a root lies on the contour |s − {centre}| = {r:.6e} rad/s"
                 )));
             }
             if d.abs() <= PI / 4.0 {
