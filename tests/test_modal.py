@@ -150,7 +150,7 @@ def test_modes_and_search_results_pickle(vkds):
         assert isinstance(back, modal.Mode)
         assert (back.eigenvalue, back.label, back.energy) == (m.eigenvalue, m.label, m.energy)
         assert back.frequency_hz == m.frequency_hz
-        assert back.damping_ratio == m.damping_ratio or math.isnan(m.damping_ratio)
+        assert back.damping_ratio == m.damping_ratio
         assert np.array_equal(back.shape, m.shape)
     back = pickle.loads(pickle.dumps(raw))
     assert np.array_equal(back.roots, raw.roots)
@@ -238,7 +238,7 @@ def test_zero_root_is_non_oscillatory_not_an_error(vkds):
         zero = [m for m in res if m.eigenvalue == 0]
         assert len(zero) == 1, method
         assert zero[0].label == "non-oscillatory"
-        assert zero[0].frequency_hz == 0.0 and math.isnan(zero[0].damping_ratio)
+        assert zero[0].frequency_hz == 0.0 and zero[0].damping_ratio == 1.0
         slow = [m for m in res if m.label == "non-oscillatory" and m.eigenvalue != 0]
         assert slow[0].eigenvalue.real == pytest.approx(-0.0042, abs=1e-4)
         assert slow[0].damping_ratio == 1.0

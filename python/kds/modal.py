@@ -8,11 +8,19 @@ Three ways to the modes of a vehicle:
 ``method="det"``
     The paper's frequency-domain form: the roots of ``det(sI − Â(s))`` (the 26×26 matrix with the
     line and accumulator states eliminated into the chamber admittance ``Y(s)``). Seeds from the
-    lumped eigenvalues and from minima of ``log|det|`` on a grid, Newton polish with Jacobi's
-    formula, and an argument-principle certificate: the winding number of ``det`` on the band's
-    circle(s) ``|s| = 2π f`` (zeros minus poles) plus the poles of ``Y(s)`` inside must equal the
-    number of roots found, else :class:`kds.errors.ConvergenceError`. Works with
-    ``lines="distributed"`` (transmission lines, transcendental ``Y(s)``) as well.
+    lumped eigenvalues and from minima of ``log|F|`` on a grid, where ``F = det · u²`` is
+    ``det(sI − Â(s))`` with the poles of ``Y(s)`` multiplied out (entire; for lumped lines the
+    characteristic polynomial of ``A``, so a root on a pole of ``Y`` — the lossless line's
+    ``s = 0`` — is found too), Newton polish with Jacobi's formula, and an argument-principle
+    certificate: each root's multiplicity is the winding of ``F`` on a small circle around it
+    (double roots at 0 for zero springs, clusters of the two circuits' roots), and the winding
+    number of ``det`` on the band's circle(s) ``|s| = 2π f`` (zeros minus poles) plus the poles
+    of ``Y(s)`` inside must equal the number of roots found, with multiplicity. A circle that
+    meets a root moves off it (outward at ``f_hi``, inward at ``f_lo``: the band's edges are
+    inclusive; ``info["radii"]`` are the circles used). If the count still differs after finer
+    landscapes: :class:`kds.errors.ConvergenceError`, naming the sub-band where roots are
+    missing. Works with ``lines="distributed"`` (transmission lines, transcendental ``Y(s)``)
+    as well. For lumped lines the roots are the eigenvalues of ``A`` in the band.
 ``method="paper"``
     Nelder–Mead (:func:`scipy.optimize.minimize`) on ``log|W(s)|``, ``W = |det(Â(s) − sI)|``,
     started from the grid minima, as the paper did with MATLAB's ``fminsearch``; the roots it
@@ -87,7 +95,7 @@ _F64 = npt.NDArray[np.float64]
 _C128 = npt.NDArray[np.complex128]
 
 #: One mode (the core's class): ``eigenvalue`` (1/s, ``Im λ ≥ 0``, exactly 0 for the
-#: fluid-volume root), ``frequency_hz``, ``damping_ratio`` (NaN for λ = 0), ``shape`` (complex,
+#: fluid-volume root), ``frequency_hz``, ``damping_ratio`` (1 for λ = 0, as for every real root: always finite), ``shape`` (complex,
 #: on :data:`SHAPE_DOFS`, 1 at the largest-magnitude entry), ``label`` (one of :data:`LABELS`),
 #: ``energy`` (shares of the stored energy by :data:`ENERGY_SHARES` name, sum 1) and
 #: ``oscillatory``. It pickles; ``Mode(eigenvalue, shape, label, energy)`` rebuilds one.
@@ -218,7 +226,7 @@ class ModalResult:
             else:
                 col = [
                     f"{m.frequency_hz:.3f}",
-                    "nan" if math.isnan(m.damping_ratio) else f"{m.damping_ratio:.3f}",
+                    f"{m.damping_ratio:.3f}",
                     *(format_complex(c, digits) for c in m.shape),
                 ]
             data[name] = col
@@ -233,7 +241,7 @@ class ModalResult:
                     "label": m.label,
                     "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
                     "frequency_hz": m.frequency_hz,
-                    "damping_ratio": None if math.isnan(m.damping_ratio) else m.damping_ratio,
+                    "damping_ratio": m.damping_ratio,
                     "shape": {
                         d: [c.real, c.imag] for d, c in zip(SHAPE_DOFS, m.shape, strict=True)
                     },
@@ -464,7 +472,9 @@ def modes(
     InvalidInputError
         Unknown method or lines, a bad band or grid.
     ConvergenceError
-        ``det``: the argument principle counts a different number of roots than were found.
+        ``det``: the argument principle counts a different number of roots than were found
+        (the message names the sub-band; a larger ``grid``, another band or lumped lines may
+        certify it).
     """
     method = choice("method", method, METHODS)
     lines = _lines(lines)
@@ -528,7 +538,8 @@ def _nelder_mead_roots(
         # The core directly, one point on the calling thread: thousands of calls.
         point = np.array([complex(x[0], x[1]) * scale])
         value = float(_core.modal_log_abs_det(core, point, lines, 1)[0])
-        return value if math.isfinite(value) else -1e300
+        # −inf at an exact root (the best value), +inf at a pole of Y (the worst).
+        return value if math.isfinite(value) else math.copysign(1e300, value)
 
     lo, hi = 2 * math.pi * band_hz[0], 2 * math.pi * band_hz[1]
     found: list[complex] = []

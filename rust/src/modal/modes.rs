@@ -118,7 +118,8 @@ pub struct Mode {
     /// λ, with Im λ ≥ 0 (the upper member of a pair).
     pub eigenvalue: C64,
     pub frequency_hz: f64,
-    /// −Re λ / |λ|; NaN for λ = 0.
+    /// −Re λ / |λ|; 1 for λ = 0 (the limit of a decaying real root: finite, as every number
+    /// a mode reports).
     pub damping_ratio: f64,
     /// On [z_s, θ, φ, z_A, z_B, z_C, z_D], 1 at the largest-magnitude entry.
     pub shape: [C64; 7],
@@ -136,7 +137,7 @@ impl Mode {
             damping_ratio: if norm > 0.0 {
                 -eigenvalue.re / norm
             } else {
-                f64::NAN
+                1.0
             },
             shape,
             label,

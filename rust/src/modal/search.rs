@@ -237,6 +237,11 @@ impl Count {
 }
 
 impl Search<'_> {
+    /// Where Newton gives up: well beyond the band's outer contour.
+    fn limit(&self) -> f64 {
+        2.0 * self.r_hi + 10.0
+    }
+
     /// Record a candidate root unless a known root (or its certifying circle) already holds it.
     fn add(&mut self, root: C64) {
         let root = if is_real(root) {
@@ -267,7 +272,7 @@ impl Search<'_> {
     /// Newton from `seed`, deflating every root found so far; a converged root is recorded.
     fn polish(&mut self, seed: C64) {
         let known = self.all();
-        if let Some(r) = newton(self.sys, seed, &known, &mut self.iters) {
+        if let Some(r) = newton(self.sys, seed, &known, self.limit(), &mut self.iters) {
             self.add(r);
         }
     }
@@ -278,7 +283,7 @@ impl Search<'_> {
             if seed.norm() > 1.5 * self.r_hi + 10.0 || seed.norm() < 0.5 * self.r_lo {
                 continue;
             }
-            if let Some(r) = newton(self.sys, seed, &[], &mut self.iters) {
+            if let Some(r) = newton(self.sys, seed, &[], self.limit(), &mut self.iters) {
                 self.add(r);
             }
         }
@@ -520,7 +525,13 @@ impl Search<'_> {
 /// Newton on log F with deflation of the roots already found. None if it diverges; a point
 /// where the steps stalled small (a multiple root) is returned too, for the certifying circle
 /// to accept or reject.
-fn newton(sys: &ModalSystem, seed: C64, known: &[C64], iters: &mut usize) -> Option<C64> {
+fn newton(
+    sys: &ModalSystem,
+    seed: C64,
+    known: &[C64],
+    limit: f64,
+    iters: &mut usize,
+) -> Option<C64> {
     let mut s = seed;
     if is_real(s) {
         s.im = 0.0;
@@ -541,7 +552,8 @@ fn newton(sys: &ModalSystem, seed: C64, known: &[C64], iters: &mut usize) -> Opt
         }
         let step = ONE / d;
         s -= step;
-        if !(s.re.is_finite() && s.im.is_finite()) {
+        // Far outside the band: not a root wanted, and each step there is wasted work.
+        if !(s.re.is_finite() && s.im.is_finite()) || s.norm() > limit {
             return None;
         }
         last_step = step.norm();

@@ -217,9 +217,11 @@ fn with_eigenvalue_keeps_shape_and_label() {
     assert_eq!((moved.shape, moved.label), (m.shape, m.label));
     assert_eq!(moved.frequency_hz, z.norm() / (2.0 * PI));
     assert_eq!(moved.damping_ratio, -z.re / z.norm());
-    assert!(Mode::new(C64::new(0.0, 0.0), m.shape, m.label, m.energy)
-        .damping_ratio
-        .is_nan());
+    // The zero root: a finite damping ratio, as a decaying real root's.
+    assert_eq!(
+        Mode::new(C64::new(0.0, 0.0), m.shape, m.label, m.energy).damping_ratio,
+        1.0
+    );
 }
 
 #[test]

@@ -131,7 +131,7 @@ impl PyMode {
     fn frequency_hz(&self) -> f64 {
         self.inner.frequency_hz
     }
-    /// −Re λ/|λ| (1 for a decaying real root, NaN for λ = 0).
+    /// −Re λ/|λ| (1 for a decaying real root and for λ = 0).
     #[getter]
     fn damping_ratio(&self) -> f64 {
         self.inner.damping_ratio
