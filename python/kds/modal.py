@@ -95,8 +95,9 @@ _F64 = npt.NDArray[np.float64]
 _C128 = npt.NDArray[np.complex128]
 
 #: One mode (the core's class): ``eigenvalue`` (1/s, ``Im λ ≥ 0``, exactly 0 for the
-#: fluid-volume root), ``frequency_hz``, ``damping_ratio`` (1 for λ = 0, as for every real root: always finite), ``shape`` (complex,
-#: on :data:`SHAPE_DOFS`, 1 at the largest-magnitude entry), ``label`` (one of :data:`LABELS`),
+#: fluid-volume root), ``frequency_hz``, ``damping_ratio`` (always finite: 1 for λ = 0, as for
+#: every decaying real root), ``shape`` (complex, on :data:`SHAPE_DOFS`, 1 at the
+#: largest-magnitude entry), ``label`` (one of :data:`LABELS`),
 #: ``energy`` (shares of the stored energy by :data:`ENERGY_SHARES` name, sum 1) and
 #: ``oscillatory``. It pickles; ``Mode(eigenvalue, shape, label, energy)`` rebuilds one.
 Mode = _core.Mode

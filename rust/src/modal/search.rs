@@ -338,9 +338,8 @@ impl Search<'_> {
                 };
                 let v = at(i, j);
                 let minimum = (-1i64..=1).all(|di| {
-                    (-1i64..=1).all(|dj| {
-                        (di == 0 && dj == 0) || v <= at((i as i64 + di) as usize, jj(dj))
-                    })
+                    (-1i64..=1)
+                        .all(|dj| (di == 0 && dj == 0) || v <= at((i as i64 + di) as usize, jj(dj)))
                 });
                 if minimum {
                     self.polish(point(i, j));
@@ -365,7 +364,9 @@ impl Search<'_> {
             let mut gap = f64::INFINITY;
             for (j, other) in self.roots.iter().enumerate() {
                 if j != k {
-                    gap = gap.min((other.z - root.z).norm()).min((other.z.conj() - root.z).norm());
+                    gap = gap
+                        .min((other.z - root.z).norm())
+                        .min((other.z.conj() - root.z).norm());
                 }
             }
             if root.z.im != 0.0 {
@@ -404,13 +405,17 @@ impl Search<'_> {
         let mut r = r;
         for _ in 0..64 {
             let blocking = self.roots.iter().find(|z| {
-                let rho = z.certified.map_or(CLUSTER * z.z.norm().max(1.0), |(rho, _)| rho);
+                let rho = z
+                    .certified
+                    .map_or(CLUSTER * z.z.norm().max(1.0), |(rho, _)| rho);
                 (z.z.norm() - r).abs() <= 2.0 * rho + 1e-9 * r
             });
             match blocking {
                 None => break,
                 Some(z) => {
-                    let rho = z.certified.map_or(CLUSTER * z.z.norm().max(1.0), |(rho, _)| rho);
+                    let rho = z
+                        .certified
+                        .map_or(CLUSTER * z.z.norm().max(1.0), |(rho, _)| rho);
                     let step = 3.0 * rho + 1e-8 * r;
                     r = if outward {
                         z.z.norm() + step

@@ -235,3 +235,58 @@ fn too_small_a_grid_is_an_input_error() {
         Err(KdsError::InvalidInput { .. })
     ));
 }
+
+/// The det roots are the eigenvalues of A, matched one to one (a double root twice).
+fn assert_roots_are_eigenvalues(model: &Model) {
+    let res = det_search(model, Lines::Lumped, &SearchOptions::default()).expect("certified");
+    let (lo, hi) = res.radii;
+    let (eig, _) = eigen(model).expect("eig");
+    let mut want: Vec<C64> = eig
+        .into_iter()
+        .filter(|l| l.norm() >= lo && l.norm() <= hi)
+        .collect();
+    assert_eq!(res.roots.len(), want.len());
+    assert_eq!(res.winding + res.poles, res.roots.len() as i64);
+    for r in &res.roots {
+        let (k, best) = want
+            .iter()
+            .map(|l| (l - r).norm())
+            .enumerate()
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .expect("an eigenvalue left");
+        assert!(best <= 1e-6 * r.norm().max(1.0), "root {r} off by {best}");
+        want.remove(k);
+    }
+}
+
+#[test]
+fn lossless_lines_and_zero_springs_certify() {
+    let mut lossless = Params::paper();
+    lossless.R_v = 0.0;
+    lossless.mu = 0.0;
+    // σ stays positive (it was √(k_t R) = 0), and the root at s = 0 sits on a pole of Y.
+    let model = Model::new(Suspension::Kds, lossless).expect("valid");
+    assert!(ModalSystem::new(&model, Lines::Lumped)
+        .eval_entire(C64::new(0.0, 0.0))
+        .log_abs
+        .is_finite());
+    assert_roots_are_eigenvalues(&model);
+    let mut free = Params::paper();
+    free.k_sf = 0.0;
+    free.k_sr = 0.0;
+    for suspension in [Suspension::Kds, Suspension::Conventional] {
+        let model = Model::new(suspension, free.clone()).expect("valid");
+        assert_roots_are_eigenvalues(&model);
+    }
+    // The VCS's free bounce and pitch: a double root at 0, two modes there.
+    let model = Model::new(Suspension::Conventional, free).expect("valid");
+    let res = det_search(&model, Lines::Lumped, &SearchOptions::default()).expect("certified");
+    assert_eq!(res.roots.iter().filter(|r| r.norm() == 0.0).count(), 2);
+    assert_eq!(
+        res.modes
+            .iter()
+            .filter(|m| m.eigenvalue.norm() == 0.0)
+            .count(),
+        2
+    );
+}
