@@ -611,23 +611,30 @@ impl ModalSystem {
 
     /// `m` independent null vectors of X̃ at a root of multiplicity m (the right singular
     /// vectors of the m smallest singular values); the one of [`ModalSystem::null_vector`] for
-    /// a simple root.
+    /// a simple root when it is finite.
     pub(super) fn null_vectors(&self, s: C64, m: usize) -> Vec<[C64; MAX_DIM]> {
         let n = self.dim();
         if m <= 1 {
-            return vec![self.null_vector(s)];
+            let v = self.null_vector(s);
+            // Inverse iteration overflows on an exactly singular pivot: then the SVD's vector.
+            if v.iter()
+                .take(n)
+                .all(|c| c.re.is_finite() && c.im.is_finite())
+            {
+                return vec![v];
+            }
         }
         let mut x = [[ZERO; MAX_DIM]; MAX_DIM];
         self.fill(s, &mut x, None);
         let svd = DMatrix::from_fn(n, n, |i, j| x[i][j]).svd(false, true);
         let Some(v_t) = svd.v_t else {
-            return vec![self.null_vector(s); m];
+            return vec![self.null_vector(s); m.max(1)];
         };
         let mut order: Vec<usize> = (0..n).collect();
         order.sort_by(|&a, &b| svd.singular_values[a].total_cmp(&svd.singular_values[b]));
         order
             .into_iter()
-            .take(m.min(n))
+            .take(m.clamp(1, n))
             .map(|k| {
                 let mut v = [ZERO; MAX_DIM];
                 for (j, c) in v.iter_mut().enumerate().take(n) {

@@ -264,10 +264,11 @@ fn lossless_lines_and_zero_springs_certify() {
     let mut lossless = Params::paper();
     lossless.R_v = 0.0;
     lossless.mu = 0.0;
-    // σ stays positive (it was √(k_t R) = 0), and the root at s = 0 sits on a pole of Y.
+    // σ stays positive (it was √(k_t R) = 0, and every evaluation infinite); the root at
+    // s = 0 sits on a pole of Y.
     let model = Model::new(Suspension::Kds, lossless).expect("valid");
     assert!(ModalSystem::new(&model, Lines::Lumped)
-        .eval_entire(C64::new(0.0, 0.0))
+        .eval_entire(C64::new(-1.0, 2.0))
         .log_abs
         .is_finite());
     assert_roots_are_eigenvalues(&model);
