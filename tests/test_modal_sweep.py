@@ -38,7 +38,9 @@ def _assert_det_roots_are_the_eigenvalues(vehicle: kds.Vehicle, what: str) -> No
     assert len(det) == len(eig), what
     for m in det:
         assert math.isfinite(m.frequency_hz) and math.isfinite(m.damping_ratio), what
-        assert sum(m.energy.values()) == pytest.approx(1.0), what
+        shares = sum(m.energy.values())
+        # A free rigid-body motion (λ = 0 without springs) stores no energy: shares all 0.
+        assert shares == pytest.approx(1.0) or (m.eigenvalue == 0 and shares == 0), what
 
 
 @pytest.mark.parametrize(
