@@ -151,7 +151,7 @@ impl PyMode {
     fn frequency_hz(&self) -> f64 {
         self.inner.frequency_hz
     }
-    /// −Re λ/|λ| (1 for a decaying real root, NaN for λ = 0).
+    /// −Re λ/|λ| (1 for a decaying real root and for λ = 0).
     #[getter]
     fn damping_ratio(&self) -> f64 {
         self.inner.damping_ratio
@@ -440,9 +440,6 @@ fn modal_search(
 ) -> PyResult<PySearchResult> {
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
     let opts = SearchOptions { f_lo, f_hi, grid };
-    // The search refines its landscape up to 4 × `grid` points per side (modal::search).
-    let finest = 4.0 * grid as f64;
-    crate::limits::reserve("search landscape points", finest * finest, 8).map_err(to_pyerr)?;
     let inner = &model.inner;
     let res = interruptible(py, || modal::det_search(inner, lines, &opts))?;
     Ok(PySearchResult { inner: res })
