@@ -13,6 +13,7 @@ import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -205,6 +206,86 @@ def _count(minimum: int, exclude: tuple[int, ...] = ()) -> Callable[[str], int]:
     return parse
 
 
+def _study_run(args: argparse.Namespace) -> int:
+    from kds import study
+
+    spec = study.Study.from_toml(args.spec)
+    executor: Any = None
+    cluster: Any = None
+    if args.scheduler or args.dask_local:
+        try:
+            from dask.distributed import Client, LocalCluster
+        except ImportError:
+            raise InvalidInputError.of(
+                "--scheduler" if args.scheduler else "--dask-local",
+                "needs Dask: pip install 'kds[dask]'",
+            ) from None
+        if args.scheduler:
+            executor = Client(args.scheduler)  # type: ignore[no-untyped-call]
+        else:
+            cluster = LocalCluster(  # type: ignore[no-untyped-call]
+                n_workers=args.dask_local, threads_per_worker=1
+            )
+            executor = Client(cluster)  # type: ignore[no-untyped-call]
+    try:
+        frame = spec.run(
+            store=args.out,
+            executor=executor,
+            progress=not args.quiet,
+            workers=args.workers,
+            threads=args.threads,
+            fresh=args.fresh,
+        )
+    finally:
+        if executor is not None:
+            executor.close()
+        if cluster is not None:
+            cluster.close()
+    counts = frame["status"].value_counts().to_dict() if len(frame) else {}
+    print(
+        f"{spec.name}: {len(frame)} runs in {args.out} "
+        f"(ok {counts.get('ok', 0)}, warning {counts.get('warning', 0)}, "
+        f"error {counts.get('error', 0)})"
+    )
+    return 0
+
+
+def _study_status(args: argparse.Namespace) -> int:
+    from kds import study
+
+    s = study.status(args.store)
+    share = s["runs_done"] / s["runs"] if s["runs"] else 1.0
+    print(
+        f"{s['name']}: {s['runs_done']} of {s['runs']} runs ({share:.0%}), "
+        f"{s['tasks_done']} of {s['tasks']} tasks; ok {s['ok']}, warning {s['warning']}, "
+        f"error {s['error']}; spec {str(s['hash'])[:12]}, kds {s['kds_version']}"
+    )
+    return 0
+
+
+def _add_study(sub: Any) -> None:
+    st = sub.add_parser(
+        "study", help="designs x road seeds x speeds x manoeuvres, stored and resumable"
+    )
+    st_sub = st.add_subparsers(dest="study_command", required=True)
+    run = st_sub.add_parser("run", help="run (or resume) a study spec into a store folder")
+    run.add_argument("spec", help="the study's TOML file")
+    run.add_argument("--out", required=True, help="the store folder (resumed if it exists)")
+    run.add_argument("--workers", type=_count(1), help="local processes (default: every core)")
+    run.add_argument("--threads", type=_count(1), help="rayon threads per task (default 1)")
+    where = run.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler")
+    where.add_argument(
+        "--dask-local", type=_count(1), metavar="N", help="a local Dask cluster of N workers"
+    )
+    run.add_argument("--fresh", action="store_true", help="start afresh in a store of another spec")
+    run.add_argument("--quiet", action="store_true", help="no progress bar")
+    run.set_defaults(run=_study_run)
+    status = st_sub.add_parser("status", help="what a study store holds")
+    status.add_argument("store", help="the store folder")
+    status.set_defaults(run=_study_status)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="kds",
@@ -283,6 +364,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--dt", type=_positive, default=None, help="step (s)")
     sim.add_argument("--csv", help="write every channel to this CSV file")
     sim.set_defaults(run=_simulate)
+    _add_study(sub)
     return parser
 
 

@@ -57,6 +57,7 @@ if TYPE_CHECKING:
     import pandas as pd
 
 __all__ = [
+    "per_seed_rms",
     "COMFORT_BANDS",
     "DEFAULT_DT",
     "DEFAULT_DURATION",
@@ -314,17 +315,64 @@ def rms_acceleration(
         value = _core.ride_spectral_rms(vehicle.core, r, weighting=w, point=p)
         return RideResult(value, value, value, np.empty(0), 0, "spectral", w, speed, confidence)
     seed_list = _seed_list(seeds)
-    options = _options(dt, duration, warmup)
     level = check.finite("confidence", confidence)
     if not 0 < level < 1:
         raise InvalidInputError.of("confidence", f"must be in (0, 1), got {level}")
-    per_seed = _core.ride_monte_carlo(
-        vehicle.core, r, seed_list, options, weighting=w, point=p, threads=check.threads(threads)
-    )
+    per_seed = _monte_carlo(vehicle, r, w, p, seed_list, duration, dt, warmup, threads)
     n = len(per_seed)
     value, se = _ensemble_rms(per_seed)
     half = float(stdtrit(n - 1, 0.5 + level / 2) * se)
     return RideResult(value, value - half, value + half, per_seed, n, "time", w, speed, level)
+
+
+def _monte_carlo(
+    vehicle: VehicleLike,
+    spectrum: _core.Road,
+    weighting: str | None,
+    point: tuple[float, float] | None,
+    seeds: list[int],
+    duration: float,
+    dt: float,
+    warmup: float,
+    threads: int | None,
+) -> _F64:
+    options = _options(dt, duration, warmup)
+    return _core.ride_monte_carlo(
+        vehicle.core,
+        spectrum,
+        seeds,
+        options,
+        weighting=weighting,
+        point=point,
+        threads=check.threads(threads),
+    )
+
+
+def per_seed_rms(
+    vehicle: VehicleLike,
+    road_class: str | RoadSpectrum,
+    speed_kmh: float,
+    weighting: str | None = None,
+    seeds: Sequence[int] = (0,),
+    duration: float = DEFAULT_DURATION,
+    point: tuple[float, float] | None = None,
+    *,
+    dt: float = DEFAULT_DT,
+    warmup: float = DEFAULT_WARMUP,
+    band: tuple[float, float] | None = None,
+    coherence: Coherence = None,
+    threads: int | None = None,
+) -> _F64:
+    """The Monte-Carlo RMS acceleration (m/s²) of each seed's road, as
+    :func:`rms_acceleration` with ``method="time"`` computes them, for any number of seeds
+    (one is allowed: no confidence interval is formed). A seed's value depends on that seed
+    alone, not on the others or the threads — what a study needs for one row per seed."""
+    r = road.at_speed(road_class, speed_kmh, band=band, coherence=coherence)
+    seed_list = check.seeds(seeds)
+    if not seed_list:
+        raise InvalidInputError.of("seeds", "need at least one seed")
+    w = _weighting_name(weighting)
+    return _monte_carlo(vehicle, r, w, _point(point), seed_list, duration, dt, warmup, threads)
 
 
 def _ensemble_rms(per_seed: _F64) -> tuple[float, float]:
