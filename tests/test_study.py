@@ -156,11 +156,16 @@ def test_sampled_designs_stay_in_bounds_and_depend_only_on_the_seed(method: str)
     doc = spec(sampling__method=method, sampling__n=16)
     a, b = Study.from_dict(doc).designs(), Study.from_dict(doc).designs()
     pd.testing.assert_frame_equal(a, b)
-    assert len(a) == 16
+    assert len(a) == (16 * (2 + 2) if method == "sobol" else 16)  # Saltelli: A, B, AB_1, AB_2
     assert a["V_p"].between(0.4e-3, 0.8e-3).all()
     assert set(a["P_0"]) == {30e5, 40e5}
     other = Study.from_dict({**doc, "study": {**doc["study"], "seed": 8}}).designs()
     assert not np.array_equal(a["V_p"], other["V_p"])
+    if method == "sobol":  # AB_i is A with factor i from B
+        block = [a.iloc[k * 16 : (k + 1) * 16].reset_index(drop=True) for k in range(4)]
+        pd.testing.assert_series_equal(block[2]["P_0"], block[1]["P_0"])
+        pd.testing.assert_series_equal(block[2]["V_p"], block[0]["V_p"])
+        pd.testing.assert_series_equal(block[3]["V_p"], block[1]["V_p"])
     if method == "lhs":  # one point per stratum of each continuous factor
         strata = np.floor((a["V_p"] - 0.4e-3) / 0.4e-3 * 16).astype(int)
         assert sorted(strata) == list(range(16))
@@ -448,3 +453,67 @@ def test_a_killed_dask_worker_s_task_is_retried(
     killer.join()
     assert killed, "no worker was busy to be killed"
     pd.testing.assert_frame_equal(without_task(frame), without_task(reference))
+
+
+# ---- analysis ----------------------------------------------------------------------------
+
+
+def _frame(designs: pd.DataFrame, metric: dict[str, np.ndarray], sampling: str) -> pd.DataFrame:
+    """A loaded-study-like frame of one replicate per design."""
+    frame = designs.reset_index()
+    frame["replicate"], frame["status"] = 0, "ok"
+    for name, values in metric.items():
+        frame[name] = values
+    frame.attrs = {"factors": list(designs.columns), "sampling": sampling}
+    return frame
+
+
+def test_pareto_keeps_exactly_the_non_dominated_designs() -> None:
+    designs = pd.DataFrame({"P_0": [1.0, 2, 3, 4, 5]}).rename_axis("design")
+    frame = _frame(
+        designs, {"a.x": np.array([1.0, 2, 3, 2, 5]), "b.y": np.array([5.0, 3, 1, 4, 0])}, "grid"
+    )
+    front = study.pareto(frame, "a.x", "b.y")
+    assert list(front.index) == [0, 1, 2, 4]  # design 3 (2, 4) is beaten by design 1 (2, 3)
+    maximised = study.pareto(frame, "a.x", "b.y", minimize=(False, True))
+    assert list(maximised.index) == [4]  # the largest x and the smallest y: beats all
+
+
+def test_main_effects_average_over_the_other_factors_with_an_interval() -> None:
+    rng = np.random.default_rng(0)
+    designs = pd.DataFrame({"P_0": np.repeat([1.0, 2.0], 200), "V_p": rng.random(400)}).rename_axis(
+        "design"
+    )
+    y = 3.0 * designs["P_0"].to_numpy() + rng.normal(0, 0.5, 400)
+    me = study.main_effects(_frame(designs, {"a.y": y}, "random"), "a.y", "P_0")
+    assert list(me["P_0"]) == [1.0, 2.0] and list(me["runs"]) == [200, 200]
+    assert (me["ci_low"] < [3.0, 6.0]).all() and (me["ci_high"] > [3.0, 6.0]).all()
+    assert (me["ci_high"] - me["ci_low"] < 0.2).all()
+
+
+def test_sobol_indices_of_a_known_function() -> None:
+    # y = x1 + 2 x2 with x uniform on [0, 1]: first-order indices 1/5 and 4/5, no interaction.
+    doc = spec(sampling__method="sobol", sampling__n=1024)
+    doc["factors"] = {"V_p": {"bounds": [0.0, 1.0]}, "D": {"bounds": [0.0, 1.0]}}
+    designs = Study.from_dict(doc).designs()
+    y = designs["V_p"].to_numpy() + 2 * designs["D"].to_numpy()
+    indices = study.sensitivity(_frame(designs, {"a.y": y}, "sobol"), "a.y")
+    np.testing.assert_allclose(indices["first_order"], [0.2, 0.8], atol=0.02)
+    np.testing.assert_allclose(indices["total_order"], [0.2, 0.8], atol=0.02)
+    with pytest.raises(InvalidInputError, match="sobol"):
+        study.sensitivity(_frame(designs, {"a.y": y}, "lhs"), "a.y")
+
+
+def test_the_study_report_is_written(tmp_path: Path) -> None:
+    s = Study.from_dict(SPEC)
+    s.run(tmp_path / "s", workers=1, progress=False)
+    done = study.report(tmp_path / "s", tmp_path / "r")
+    page = done.html_path.read_text()
+    assert "Main effects" in page and "Trade-off" in page
+    figures = sorted(p.name for p in (tmp_path / "r" / "figures").iterdir())
+    assert figures == [
+        "main_effect_P_0.png", "main_effect_V_p.png", "pareto.png", "scatter_matrix.png"
+    ]  # fmt: skip
+    assert done.numbers["overview"]["runs_done"] == 12
+    with pytest.raises(InvalidInputError, match="not a metric"):
+        study.report(tmp_path / "s", tmp_path / "r2", metrics=["bump.nothing"])

@@ -263,6 +263,15 @@ def _study_status(args: argparse.Namespace) -> int:
     return 0
 
 
+def _study_report(args: argparse.Namespace) -> int:
+    from kds import study
+
+    pareto = tuple(args.pareto) if args.pareto else None
+    done = study.report(args.store, args.out, metrics=args.metrics, pareto_metrics=pareto)
+    print(f"wrote {done.html_path}")
+    return 0
+
+
 def _add_study(sub: Any) -> None:
     st = sub.add_parser(
         "study", help="designs x road seeds x speeds x manoeuvres, stored and resumable"
@@ -284,6 +293,14 @@ def _add_study(sub: Any) -> None:
     status = st_sub.add_parser("status", help="what a study store holds")
     status.add_argument("store", help="the store folder")
     status.set_defaults(run=_study_status)
+    rep = st_sub.add_parser("report", help="an HTML report of a study store")
+    rep.add_argument("store", help="the store folder")
+    rep.add_argument("--out", required=True, help="the report's folder")
+    rep.add_argument("--metrics", nargs="+", metavar="METRIC", help="metrics to plot")
+    rep.add_argument(
+        "--pareto", nargs=2, metavar=("X", "Y"), help="the two metrics of the trade-off plot"
+    )
+    rep.set_defaults(run=_study_report)
 
 
 def build_parser() -> argparse.ArgumentParser:

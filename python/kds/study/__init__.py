@@ -10,7 +10,9 @@ The spec (:mod:`kds.study.spec`), what each analysis computes (:data:`METRICS`),
 (:mod:`kds.study.store`) and the executors (:mod:`kds.study.runner`) each have their module.
 """
 
+from kds.study.analysis import by_design, main_effects, pareto, sensitivity
 from kds.study.metrics import METRICS, run_task
+from kds.study.report import report
 from kds.study.runner import run
 from kds.study.spec import Analysis, Factor, Study, Task, run_seed
 from kds.study.store import Store, load, status
@@ -27,4 +29,9 @@ __all__ = [
     "run",
     "run_seed",
     "run_task",
+    "by_design",
+    "main_effects",
+    "pareto",
+    "sensitivity",
+    "report",
 ]

@@ -62,10 +62,10 @@ TARGET_TASK_SECONDS = 5.0
 #: Rough one-thread costs measured on the project's 2-core machine (release build), used only to
 #: cut tasks of about TARGET_TASK_SECONDS; a wrong estimate makes tasks longer or shorter, never
 #: changes a number.
-_COST_MANOEUVRE_PER_S = 0.006  # nonlinear RK4 at the default step, per simulated second
+_COST_MANOEUVRE_PER_S = 0.012  # nonlinear RK4 at the default step and the metrics, per simulated s
 _COST_RIDE_TIME_PER_S = 0.0009  # Monte-Carlo ride, per seed and simulated second
 _COST_RIDE_SPECTRAL = 0.02  # spectral ride, per (class, speed)
-_COST_MODES = 0.02
+_COST_MODES = 0.002
 
 _TOP_KEYS = ("study", "factors", "sampling", "analysis")
 _STUDY_KEYS = ("name", "seed", "vehicle")
@@ -428,6 +428,11 @@ class Study:
             raise InvalidInputError.of(
                 f"{source}: sampling.method", f"{method!r} needs at least one factor"
             )
+        if method == "sobol" and n & (n - 1):
+            raise InvalidInputError.of(
+                f"{source}: sampling.n",
+                f"must be a power of 2 for Sobol sampling (its balance), got {n}",
+            )
 
         analyses_doc = doc.get("analysis", [])
         if not isinstance(analyses_doc, list) or not analyses_doc:
@@ -472,6 +477,8 @@ class Study:
             return len(self.table)
         if self.method == "grid":
             return int(np.prod([len(f.grid(self.n)) for f in self.factors], dtype=np.float64))
+        if self.method == "sobol":
+            return self.n * (len(self.factors) + 2)  # Saltelli: A, B and one AB per factor
         return self.n
 
     @property
@@ -500,8 +507,17 @@ class Study:
         if self.method == "lhs":
             return np.asarray(qmc.LatinHypercube(d=d, seed=rng_seed).random(self.n), np.float64)
         if self.method == "sobol":
-            sampler = qmc.Sobol(d=d, scramble=self.scramble, seed=rng_seed)
-            return np.asarray(sampler.random(self.n), np.float64)
+            # Saltelli's scheme, as scipy.stats.sobol_indices builds it: the first d columns
+            # of a 2d-dimensional scrambled Sobol sequence are A, the last d are B, and AB_i is
+            # A with column i from B. Designs: A (n), B (n), AB_1 ... AB_d (n each).
+            base = qmc.Sobol(d=2 * d, scramble=self.scramble, seed=rng_seed).random(self.n)
+            a, b = base[:, :d], base[:, d:]
+            blocks = [a, b]
+            for i in range(d):
+                ab = a.copy()
+                ab[:, i] = b[:, i]
+                blocks.append(ab)
+            return np.asarray(np.vstack(blocks), np.float64)
         return np.random.default_rng(rng_seed).random((self.n, d))
 
     def vehicle_of(self, values: Mapping[str, float]) -> Vehicle:

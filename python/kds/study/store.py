@@ -205,11 +205,20 @@ def load(root: str | os.PathLike[str]) -> pd.DataFrame:
     path = Path(root)
     if not (path / SPEC_FILE).exists():
         raise InvalidInputError.of(str(path), "is not a study store (no study.json)")
+    doc = _read_spec(path)
     frame = _read_parts(_part_files(path))
-    if frame.empty:
-        return frame
-    ordered: pd.DataFrame = frame.sort_values(["design", "replicate"]).reset_index(drop=True)
-    return ordered
+    if not frame.empty:
+        frame = frame.sort_values(["design", "replicate"]).reset_index(drop=True)
+    spec = doc.get("spec", {})
+    # What the analysis functions need to know of the study (kds.study.analysis).
+    frame.attrs = {
+        "name": doc.get("name"),
+        "factors": list(spec.get("factors", {})),
+        "sampling": spec.get("sampling", {}).get("method"),
+        "replicates": spec.get("sampling", {}).get("replicates"),
+        "runs": doc.get("n_runs"),
+    }
+    return frame
 
 
 def status(root: str | os.PathLike[str]) -> dict[str, Any]:
