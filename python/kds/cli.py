@@ -255,9 +255,14 @@ def _study_status(args: argparse.Namespace) -> int:
 
     s = study.status(args.store)
     share = s["runs_done"] / s["runs"] if s["runs"] else 1.0
+    pace = ""
+    if math.isfinite(s["runs_per_s"]):
+        pace = f", {s['runs_per_s']:.1f} runs/s"
+        if s["runs_done"] < s["runs"]:
+            pace += f", about {s['seconds_left'] / 60:.1f} min left at that rate"
     print(
         f"{s['name']}: {s['runs_done']} of {s['runs']} runs ({share:.0%}), "
-        f"{s['tasks_done']} of {s['tasks']} tasks; ok {s['ok']}, warning {s['warning']}, "
+        f"{s['tasks_done']} of {s['tasks']} tasks{pace}; ok {s['ok']}, warning {s['warning']}, "
         f"error {s['error']}; spec {str(s['hash'])[:12]}, kds {s['kds_version']}"
     )
     return 0

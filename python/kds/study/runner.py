@@ -4,7 +4,7 @@ The executor is the caller's choice and the numbers do not depend on it:
 
 - ``None``: this machine — a process pool of ``workers`` processes (default: every core), each
   task on ``threads`` rayon threads (default 1, so workers × threads = cores); ``workers=1``
-  runs the tasks in this process on every core.
+  (or a single task to run) runs the tasks in this process, on every core unless ``threads``.
 - any :class:`concurrent.futures.Executor` (a process pool of your own, a thread pool ...).
 - a Dask ``distributed.Client`` (a ``LocalCluster``, a Slurm or Kubernetes cluster through
   dask-jobqueue or dask-kubernetes): its tasks run one rayon thread per Dask worker thread,
@@ -115,7 +115,9 @@ def run(
             smoothing=0.1,
         )
         with bar:
-            if executor is None and (workers or os.cpu_count() or 1) == 1:
+            # One worker, or one task left: in this process, on every core (a pool of
+            # processes would only add their start-up).
+            if executor is None and min(workers or os.cpu_count() or 1, len(todo)) <= 1:
                 for task in todo:
                     rows = run_task(study, task, _design_values(values, task), n_threads)
                     handle.write(task, rows)

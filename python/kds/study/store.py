@@ -17,6 +17,7 @@ polars (``pl.read_parquet('DIR/parts/*.parquet')``) read as it is.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 from collections.abc import Iterable
@@ -229,6 +230,14 @@ def status(root: str | os.PathLike[str]) -> dict[str, Any]:
     done_files = _part_files(path)
     frame = _read_parts(done_files)
     counts = frame["status"].value_counts().to_dict() if not frame.empty else {}
+    # The rate from the parts' times: runs landed after the first part over the time since.
+    stamps = sorted(
+        (p.stat().st_mtime, pq.read_metadata(p).num_rows) for p in _readable(done_files)
+    )
+    rate = math.nan
+    if len(stamps) >= 2 and stamps[-1][0] > stamps[0][0]:
+        rate = sum(n for _, n in stamps[1:]) / (stamps[-1][0] - stamps[0][0])
+    left = (doc.get("n_runs", 0) - len(frame)) / rate if rate > 0 else math.nan
     return {
         "name": doc.get("name"),
         "hash": doc.get("hash"),
@@ -240,4 +249,17 @@ def status(root: str | os.PathLike[str]) -> dict[str, Any]:
         "ok": int(counts.get("ok", 0)),
         "warning": int(counts.get("warning", 0)),
         "error": int(counts.get("error", 0)),
+        "runs_per_s": rate,
+        "seconds_left": left,
     }
+
+
+def _readable(paths: Iterable[Path]) -> list[Path]:
+    out = []
+    for p in paths:
+        try:
+            pq.read_metadata(p)
+        except (OSError, pa.ArrowException):
+            continue
+        out.append(p)
+    return out
