@@ -20,6 +20,7 @@ import os
 import shutil
 import tempfile
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -74,6 +75,9 @@ def main() -> None:
     parser.add_argument("--skip-dask", action="store_true")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args()
+    # Low precharges empty an accumulator in the fishhook: the study records it as a warning
+    # row; the direct batch would print one warning per design.
+    warnings.simplefilter("ignore", kds.simulation.SimulationWarning)
     cores = args.workers
     root = Path(tempfile.mkdtemp(prefix="kds-bench-study-"))
     print(f"kds {kds.__version__}, {cores} workers, load average {os.getloadavg()[0]:.2f}")
