@@ -95,10 +95,14 @@ def main() -> None:
 
         f = Study.from_dict(FISHHOOK_SPEC)
         vehicles = [f.vehicle.replace(**row.to_dict()) for _, row in f.designs().iterrows()]
+        # In batches of 100: all 1000 trajectories at once would exceed the memory limit.
         t_batch, _ = timed(
-            lambda: kds.simulation.simulate_batch(
-                [(v, scenarios.fishhook()) for v in vehicles], threads=cores
-            )
+            lambda: [
+                kds.simulation.simulate_batch(
+                    [(v, scenarios.fishhook()) for v in vehicles[i : i + 100]], threads=cores
+                )
+                for i in range(0, len(vehicles), 100)
+            ]
         )
         t_fish, fish = timed(lambda: f.run(root / "fishhook", workers=cores, progress=False))
         counts = fish["status"].value_counts().to_dict()

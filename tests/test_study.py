@@ -244,6 +244,15 @@ def test_the_numbers_do_not_depend_on_workers_threads_or_task_size(
     pd.testing.assert_frame_equal(without_task(serial), without_task(reference))
 
 
+def test_a_process_pool_gives_the_same_rows(tmp_path: Path, reference: pd.DataFrame) -> None:
+    import concurrent.futures as cf
+    import multiprocessing
+
+    with cf.ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("spawn")) as pool:
+        frame = Study.from_dict(SPEC).run(tmp_path / "s", executor=pool, progress=False)
+    pd.testing.assert_frame_equal(without_task(frame), without_task(reference))
+
+
 def test_a_finished_study_is_not_run_again(tmp_path: Path, reference: pd.DataFrame) -> None:
     s = Study.from_dict(SPEC)
     s.run(tmp_path / "s", workers=1, progress=False)

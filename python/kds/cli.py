@@ -321,7 +321,9 @@ def _add_study(sub: Any) -> None:
     run = st_sub.add_parser("run", help="run (or resume) a study spec into a store folder")
     run.add_argument("spec", help="the study's TOML file")
     run.add_argument("--out", required=True, help="the store folder (resumed if it exists)")
-    run.add_argument("--workers", type=_count(1), help="local processes (default: every core)")
+    run.add_argument(
+        "--workers", type=_count(1), help="local worker threads (default: one per core)"
+    )
     run.add_argument("--threads", type=_count(1), help="rayon threads per task (default 1)")
     where = run.add_mutually_exclusive_group()
     where.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler")

@@ -2,9 +2,12 @@
 
 The executor is the caller's choice and the numbers do not depend on it:
 
-- ``None``: this machine — a process pool of ``workers`` processes (default: every core), each
-  task on ``threads`` rayon threads (default 1, so workers × threads = cores); ``workers=1``
-  (or a single task to run) runs the tasks in this process, on every core unless ``threads``.
+- ``None``: this machine — ``workers`` worker threads (default: one per core), each task on
+  ``threads`` rayon threads (default 1, so workers × threads = cores). Threads, not processes:
+  the work runs in Rust with the GIL released, so they start at once and pickle nothing (a
+  process pool started 1–2 s late and reached 76–89 % of the direct Rust batch's throughput;
+  threads 94 %). ``workers=1`` (or a single task to run) runs the tasks in this thread, on
+  every core unless ``threads``.
 - any :class:`concurrent.futures.Executor` (a process pool of your own, a thread pool ...).
 - a Dask ``distributed.Client`` (a ``LocalCluster``, a Slurm or Kubernetes cluster through
   dask-jobqueue or dask-kubernetes): its tasks run one rayon thread per Dask worker thread,
@@ -15,7 +18,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import contextlib
-import multiprocessing
 import os
 from collections.abc import Iterator
 from pathlib import Path
@@ -84,7 +86,8 @@ def run(
     executor : None, concurrent.futures.Executor or dask.distributed.Client
         Where the tasks run (see the module's doc). The numbers do not depend on it.
     workers : int, optional
-        Processes of the default executor (default: every core). Only with ``executor=None``.
+        Worker threads of the default executor (default: one per core). Only with
+        ``executor=None``; for processes pass ``concurrent.futures.ProcessPoolExecutor``.
     threads : int, optional
         Rayon threads per task (default 1; all cores when ``workers=1``).
     progress : bool
@@ -144,10 +147,7 @@ def _run_on(
     own = executor is None
     if own:
         n = workers or os.cpu_count() or 1
-        # spawn: a worker starts clean, whatever threads this process runs (tqdm, Dask ...).
-        pool: cf.Executor = cf.ProcessPoolExecutor(
-            n, mp_context=multiprocessing.get_context("spawn")
-        )
+        pool: cf.Executor = cf.ThreadPoolExecutor(n, thread_name_prefix="kds-study")
         window = n * _IN_FLIGHT_PER_WORKER
     elif _is_dask_client(executor):
         pool = executor.get_executor(pure=False)
