@@ -526,3 +526,18 @@ def test_the_study_report_is_written(tmp_path: Path) -> None:
     assert done.numbers["overview"]["runs_done"] == 12
     with pytest.raises(InvalidInputError, match="not a metric"):
         study.report(tmp_path / "s", tmp_path / "r2", metrics=["bump.nothing"])
+
+
+def test_per_seed_rms_refuses_what_rms_acceleration_refuses() -> None:
+    from kds import Vehicle, ride
+
+    vehicle = Vehicle.paper()
+    for kw, culprit in [
+        ({"speed_kmh": 1e9}, "speed_kmh"),
+        ({"speed_kmh": 90.0, "point": (1e300, 0.0)}, "point"),
+        ({"speed_kmh": 90.0, "seeds": []}, "seeds"),
+        ({"speed_kmh": 90.0, "seeds": [1, 1]}, "seeds"),
+    ]:
+        with pytest.raises(InvalidInputError) as info:
+            ride.per_seed_rms(vehicle, "C", **kw)
+        assert info.value.what.startswith(culprit), (kw, info.value)

@@ -403,7 +403,7 @@ def per_seed_rms(
     :func:`rms_acceleration` with ``method="time"`` computes them, for any number of seeds
     (one is allowed: no confidence interval is formed). A seed's value depends on that seed
     alone, not on the others or the threads — what a study needs for one row per seed."""
-    r = road.at_speed(road_class, speed_kmh, band=band, coherence=coherence)
+    r = road.at_speed(road_class, _speed(speed_kmh), band=band, coherence=coherence)
     seed_list = check.seeds(seeds)
     if not seed_list:
         raise InvalidInputError.of("seeds", "need at least one seed")
