@@ -184,6 +184,13 @@ def _read_spec(root: Path) -> dict[str, Any]:
     return doc
 
 
+def _store_path(root: str | os.PathLike[str]) -> Path:
+    path = Path(root)
+    if not (path / SPEC_FILE).exists():
+        raise InvalidInputError.of(str(path), "is not a study store (no study.json)")
+    return path
+
+
 def _part_files(root: Path) -> list[Path]:
     return sorted(p for p in (root / PARTS).glob("task-*.parquet"))
 
@@ -203,9 +210,7 @@ def _read_parts(paths: Iterable[Path]) -> pd.DataFrame:
 
 def load(root: str | os.PathLike[str]) -> pd.DataFrame:
     """All finished runs of the study in ``root``, one row per (design, replicate), sorted."""
-    path = Path(root)
-    if not (path / SPEC_FILE).exists():
-        raise InvalidInputError.of(str(path), "is not a study store (no study.json)")
+    path = _store_path(root)
     doc = _read_spec(path)
     frame = _read_parts(_part_files(path))
     if not frame.empty:
@@ -224,7 +229,7 @@ def load(root: str | os.PathLike[str]) -> pd.DataFrame:
 
 def status(root: str | os.PathLike[str]) -> dict[str, Any]:
     """What a store holds: runs and tasks done, the rows by status, and the spec's identity."""
-    path = Path(root)
+    path = _store_path(root)
     doc = _read_spec(path)
     layout = doc.get("tasks", [])
     done_files = _part_files(path)
