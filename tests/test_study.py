@@ -190,7 +190,7 @@ def test_designs_from_a_table(tmp_path: Path) -> None:
     d = Study.from_dict(doc, base_dir=tmp_path).designs()
     assert d.to_dict("list") == {"P_0": [3e6, 4e6], "V_p": [5e-4, 6e-4]}
     (tmp_path / "designs.csv").write_text("P_0,V_p\n3e6,5e-4\n4e6,abc\n")
-    with pytest.raises(InvalidInputError, match="line 3, column V_p"):
+    with pytest.raises(InvalidInputError, match="designs.csv, line 3: 'abc' is not a number"):
         Study.from_dict(doc, base_dir=tmp_path)
 
 

@@ -228,9 +228,30 @@ def read_csv(
     ``InvalidInputError`` naming the file and the line."""
     source = os.fspath(path)
     text = read_text(path, max_bytes, "a CSV file of numbers")
+    return _csv_rows(text.splitlines(), 1, source, columns, header_allowed=True)
+
+
+def read_csv_table(
+    path: str | os.PathLike[str], max_bytes: int
+) -> tuple[list[str], npt.NDArray[np.float64]]:
+    """A CSV file of numbers whose first (non-blank) line names its columns: the names and
+    the rows, checked as :func:`read_csv` checks them."""
+    source = os.fspath(path)
+    lines = read_text(path, max_bytes, "a CSV file of numbers").splitlines()
+    first = next((i for i, line in enumerate(lines) if line.strip()), None)
+    if first is None:
+        raise InvalidInputError.of(source, "is empty: it needs a header line of column names")
+    columns = [name.strip() for name in lines[first].split(",")]
+    values = _csv_rows(lines[first + 1 :], first + 2, source, columns, header_allowed=False)
+    return columns, values
+
+
+def _csv_rows(
+    lines: Sequence[str], first_number: int, source: str, columns: Sequence[str],
+    header_allowed: bool,
+) -> npt.NDArray[np.float64]:  # fmt: skip
     flat = array("d")  # 8 bytes a number: Python lists of floats would take ~5 times that
-    header_allowed = True
-    for number, line in enumerate(text.splitlines(), start=1):
+    for number, line in enumerate(lines, start=first_number):
         if not line.strip():
             continue
         fields = [field.strip() for field in line.split(",")]

@@ -25,14 +25,14 @@ import pandas as pd
 from scipy import stats
 from scipy.stats import qmc
 
-from kds import scenarios
-from kds._validation import choice, finite, integer, positive, seed
+from kds import _core, scenarios
+from kds._validation import choice, finite, integer, positive, read_csv_table, read_text, seed
 from kds.errors import InvalidInputError, KdsError
 from kds.parameters import PARAMETERS
 from kds.ride import WEIGHTINGS
 from kds.road import CLASSES
 from kds.simulation import DYNAMICS, METHODS
-from kds.vehicle import SUSPENSIONS, Vehicle
+from kds.vehicle import MAX_TOML_BYTES, SUSPENSIONS, Vehicle
 
 __all__ = [
     "SAMPLING_METHODS",
@@ -344,19 +344,9 @@ class Study:
     def from_toml(cls, path: str | os.PathLike[str]) -> Study:
         """Read and validate a study file; relative paths in it are relative to the file."""
         source = os.fspath(path)
+        text = read_text(path, MAX_TOML_BYTES, "a study file")
         try:
-            with open(source, "rb") as f:
-                text = f.read(1 << 20 + 1)
-        except OSError as e:
-            raise InvalidInputError.of(
-                source, f"cannot read the study file: {e.strerror}"
-            ) from None
-        if len(text) > 1 << 20:
-            raise InvalidInputError.of(source, "is larger than 1 MiB: not a study file")
-        try:
-            doc = tomllib.loads(text.decode("utf-8"))
-        except UnicodeDecodeError as e:
-            raise InvalidInputError.of(source, f"is not UTF-8 text ({e.reason})") from None
+            doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
             raise InvalidInputError.of(source, f"is not valid TOML: {e}") from None
         return cls.from_dict(doc, base_dir=Path(source).parent, source=Path(source).name)
@@ -600,23 +590,16 @@ def _read_design_table(where: str, base: Path, value: Any) -> pd.DataFrame:
     if not isinstance(value, str):
         raise InvalidInputError.of(where, "must be the path of a CSV of designs")
     path = base / value
-    try:
-        frame = pd.read_csv(path, encoding="utf-8")
-    except (OSError, UnicodeDecodeError, pd.errors.ParserError, pd.errors.EmptyDataError) as e:
-        raise InvalidInputError.of(f"{where} ({path})", f"cannot be read as CSV: {e}") from None
-    if frame.empty:
-        raise InvalidInputError.of(f"{where} ({path})", "has no designs")
-    for column in frame.columns:
+    # Rows checked with their line numbers (the file may take an eighth of the memory limit,
+    # as a road profile may).
+    columns, values = read_csv_table(path, _core.memory_limit() // 8)
+    for column in columns:
         if column not in PARAMETERS:
             raise InvalidInputError.of(
                 f"{where} ({path}) column {column!r}", "is not a parameter of the catalogue"
             )
-        values = pd.to_numeric(frame[column], errors="coerce")
-        bad = values.index[~np.isfinite(values.to_numpy(dtype=np.float64))]
-        if len(bad):
-            raise InvalidInputError.of(
-                f"{where} ({path}) line {int(bad[0]) + 2}, column {column}",
-                f"must be a finite number, got {frame[column].iloc[bad[0]]!r}",
-            )
-        frame[column] = values.astype(np.float64)
-    return frame.reset_index(drop=True)
+    if len(set(columns)) != len(columns):
+        raise InvalidInputError.of(f"{where} ({path})", f"names a column twice: {columns}")
+    if not len(values):
+        raise InvalidInputError.of(f"{where} ({path})", "has no designs")
+    return pd.DataFrame(values, columns=columns)
