@@ -233,16 +233,24 @@ def status(root: str | os.PathLike[str]) -> dict[str, Any]:
     doc = _read_spec(path)
     layout = doc.get("tasks", [])
     done_files = _part_files(path)
-    frame = _read_parts(done_files)
-    counts = frame["status"].value_counts().to_dict() if not frame.empty else {}
-    # The rate from the parts' times: runs landed after the first part over the time since.
-    stamps = sorted(
-        (p.stat().st_mtime, pq.read_metadata(p).num_rows) for p in _readable(done_files)
-    )
+    # One read of each part's status column: its rows by status and, with its time, the rate.
+    counts: dict[str, int] = {}
+    stamps = []
+    for part in done_files:
+        try:
+            statuses = pq.read_table(part, columns=["status"]).column("status").to_pylist()
+        except (OSError, pa.ArrowException):
+            continue  # unreadable: a resumed run redoes it
+        for value in statuses:
+            counts[value] = counts.get(value, 0) + 1
+        stamps.append((part.stat().st_mtime, len(statuses)))
+    stamps.sort()
+    runs_done = sum(n for _, n in stamps)
+    # The rate: runs landed after the first part over the time since.
     rate = math.nan
     if len(stamps) >= 2 and stamps[-1][0] > stamps[0][0]:
         rate = sum(n for _, n in stamps[1:]) / (stamps[-1][0] - stamps[0][0])
-    left = (doc.get("n_runs", 0) - len(frame)) / rate if rate > 0 else math.nan
+    left = (doc.get("n_runs", 0) - runs_done) / rate if rate > 0 else math.nan
     return {
         "name": doc.get("name"),
         "hash": doc.get("hash"),
@@ -250,21 +258,10 @@ def status(root: str | os.PathLike[str]) -> dict[str, Any]:
         "tasks": len(layout),
         "tasks_done": len(done_files),
         "runs": doc.get("n_runs"),
-        "runs_done": len(frame),
+        "runs_done": runs_done,
         "ok": int(counts.get("ok", 0)),
         "warning": int(counts.get("warning", 0)),
         "error": int(counts.get("error", 0)),
         "runs_per_s": rate,
         "seconds_left": left,
     }
-
-
-def _readable(paths: Iterable[Path]) -> list[Path]:
-    out = []
-    for p in paths:
-        try:
-            pq.read_metadata(p)
-        except (OSError, pa.ArrowException):
-            continue
-        out.append(p)
-    return out
