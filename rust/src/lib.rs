@@ -4,6 +4,7 @@
 pub mod error;
 pub mod integrate;
 pub mod interrupt;
+pub mod lanes;
 pub mod limits;
 pub mod linear;
 pub mod modal;

@@ -174,12 +174,18 @@ impl Cursor<'_> {
         let k = self.segment;
         let s = &self.signal;
         let row = &s.values[k * N_INPUTS..(k + 1) * N_INPUTS];
+        let mut value = [0.0; N_INPUTS];
+        value.copy_from_slice(row);
         if self.before {
-            return std::array::from_fn(|c| row[c]);
+            return value;
         }
         let slope = &s.slopes[k * N_INPUTS..(k + 1) * N_INPUTS];
         let dt = t - s.times[k];
-        std::array::from_fn(|c| row[c] + dt * slope[c])
+        // A plain loop: `array::from_fn`'s closure is not always inlined on this hot path.
+        for c in 0..N_INPUTS {
+            value[c] += dt * slope[c];
+        }
+        value
     }
 
     /// Slope of the selected segment (zero where the value is held).
@@ -189,7 +195,9 @@ impl Cursor<'_> {
             return [0.0; N_INPUTS];
         }
         let k = self.segment;
-        std::array::from_fn(|c| self.signal.slopes[k * N_INPUTS + c])
+        let mut rate = [0.0; N_INPUTS];
+        rate.copy_from_slice(&self.signal.slopes[k * N_INPUTS..(k + 1) * N_INPUTS]);
+        rate
     }
 }
 

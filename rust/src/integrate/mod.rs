@@ -13,6 +13,7 @@
 
 mod dopri;
 mod exact;
+mod lockstep;
 mod recorder;
 mod rk4;
 pub mod stability;
@@ -28,6 +29,7 @@ use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use dopri::{dopri_run, Control};
 use exact::exact_run;
+use lockstep::{rk4_lockstep, Lane, LANES};
 use rk4::rk4_run;
 use system::{Linear, Nonlinear, System, BUF};
 
@@ -217,6 +219,7 @@ pub fn default_dt(model: &Model, sample_dt: f64) -> Result<f64> {
 
 /// The time frame of a run: end, output spacing, step cap, and the accumulator precharge the
 /// recorder warns at (Pa).
+#[derive(Clone, Copy, Debug)]
 pub(crate) struct Span {
     pub t_end: f64,
     pub sample_dt: f64,
@@ -332,8 +335,9 @@ fn positive(value: f64, what: &str) -> Result<f64> {
     }
 }
 
-/// Simulate `model` driven by `input` from t = 0 to `opts.t_end`.
-pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result<Trajectory> {
+/// What every run checks before it starts: the options, the memory its samples take, the
+/// input's span and the initial state (None: static equilibrium). Returns x0 and the span.
+fn prepare(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result<(Vec<f64>, Span)> {
     opts.validate()?;
     reserve_trajectory(model, opts)?;
     let t_end = opts.t_end;
@@ -360,9 +364,36 @@ pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result
         max_steps: opts.max_steps,
         precharge: model.params.P_p,
     };
+    Ok((x0, span))
+}
+
+/// Fixed-step RK4 on the nonlinear model without the power balance: the hot loop
+/// ([`lockstep`]), alone or in groups of [`LANES`].
+fn is_lockstep(opts: &SimOptions) -> bool {
+    opts.method == Method::Rk4 && opts.dynamics == Dynamics::Nonlinear && !opts.track_energy
+}
+
+/// Simulate `model` driven by `input` from t = 0 to `opts.t_end`.
+pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result<Trajectory> {
+    let (x0, span) = prepare(model, input, opts)?;
     if opts.method == Method::Exact {
         let dt = needs_step(opts)?;
         return exact_run(model, input, &x0, &span, dt);
+    }
+    if is_lockstep(opts) {
+        let (dt, limit) = checked_rk4_step(model, opts)?;
+        let [result] = rk4_lockstep::<1>(
+            [Lane {
+                model,
+                input,
+                x0: &x0,
+            }],
+            &span,
+            dt,
+        )?;
+        let mut traj = result?;
+        traj.stability = Some(limit);
+        return Ok(traj);
     }
     // One generic path over the two systems: only the equations differ.
     match opts.dynamics {
@@ -372,6 +403,25 @@ pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result
         }
         Dynamics::Linear => march(&Linear::new(model), model, input, &x0, &span, opts),
     }
+}
+
+/// The RK4 step of `opts`, refused above the model's stability limit, and that limit.
+fn checked_rk4_step(model: &Model, opts: &SimOptions) -> Result<(f64, StabilityLimit)> {
+    let dt = needs_step(opts)?;
+    let limit = rk4_stability_limit(&model.linearize().0)?;
+    if dt > limit.dt_max {
+        return Err(integration_error(
+            0.0,
+            dt,
+            format!(
+                "dt = {dt:e} s exceeds the RK4 stability limit {:.2e} s of this vehicle \
+                 (fastest mode {:.2} kHz)",
+                limit.dt_max,
+                limit.fastest_hz / 1e3
+            ),
+        ));
+    }
+    Ok((dt, limit))
 }
 
 fn needs_step(opts: &SimOptions) -> Result<f64> {
@@ -395,20 +445,7 @@ fn march<S: System>(
     let mut x = [0.0; BUF];
     x[..x0.len()].copy_from_slice(x0);
     if opts.method == Method::Rk4 {
-        let dt = needs_step(opts)?;
-        let limit = rk4_stability_limit(&model.linearize().0)?;
-        if dt > limit.dt_max {
-            return Err(integration_error(
-                0.0,
-                dt,
-                format!(
-                    "dt = {dt:e} s exceeds the RK4 stability limit {:.2e} s of this vehicle \
-                     (fastest mode {:.2} kHz)",
-                    limit.dt_max,
-                    limit.fastest_hz / 1e3
-                ),
-            ));
-        }
+        let (dt, limit) = checked_rk4_step(model, opts)?;
         let mut traj = rk4_run(sys, input, &mut x, span, dt)?;
         traj.stability = Some(limit);
         return Ok(traj);
@@ -450,6 +487,10 @@ fn tolerances(model: &Model, opts: &SimOptions, n_aug: usize) -> Result<Vec<f64>
 
 /// Run many independent simulations in parallel, in a rayon pool of `threads` threads of its
 /// own (None: `RAYON_NUM_THREADS` or every core); one result per job, in order.
+///
+/// Nonlinear RK4 runs without the power balance that share a suspension, a step and a span are
+/// stepped [`LANES`] at a time in lockstep (vector instructions; AVX2 where the processor has
+/// it): each result is bit-identical to the run alone.
 pub fn simulate_many(
     jobs: &[(Model, InputSignal, SimOptions)],
     threads: Option<usize>,
@@ -461,15 +502,141 @@ pub fn simulate_many(
         .map(|(model, _, opts)| trajectory_bytes(model, opts))
         .sum();
     crate::limits::reserve("batch trajectories", total, 1)?;
-    crate::parallel::in_pool(threads, || {
-        jobs.par_iter()
-            .map(|(model, input, opts)| {
-                // Jobs not yet started when Ctrl-C came do not start.
-                crate::interrupt::check()?;
-                simulate(model, input, opts)
+    let groups = lockstep_groups(jobs);
+    let done: Vec<Vec<(usize, Result<Trajectory>)>> = crate::parallel::in_pool(threads, || {
+        groups
+            .par_iter()
+            .map(|group| {
+                // Groups not yet started when Ctrl-C came do not start.
+                if let Err(e) = crate::interrupt::check() {
+                    return group.iter().map(|&j| (j, Err(e.clone()))).collect();
+                }
+                run_group(jobs, group)
             })
             .collect()
-    })
+    })?;
+    let mut results: Vec<Option<Result<Trajectory>>> = (0..jobs.len()).map(|_| None).collect();
+    for (j, result) in done.into_iter().flatten() {
+        results[j] = Some(result);
+    }
+    Ok(results
+        .into_iter()
+        .map(|r| r.unwrap_or(Err(KdsError::Interrupted)))
+        .collect())
+}
+
+/// The jobs in groups: up to [`LANES`] lockstep runs with equal suspension, step and span, and
+/// every other job alone. Groups keep the jobs' order within them.
+fn lockstep_groups(jobs: &[(Model, InputSignal, SimOptions)]) -> Vec<Vec<usize>> {
+    type Key = (bool, u64, u64, u64, usize);
+    let mut open: Vec<(Key, Vec<usize>)> = Vec::new();
+    let mut groups = Vec::new();
+    for (j, (model, _, opts)) in jobs.iter().enumerate() {
+        let Some(dt) = opts.dt.filter(|_| is_lockstep(opts)) else {
+            groups.push(vec![j]);
+            continue;
+        };
+        let key = (
+            model.is_kds(),
+            dt.to_bits(),
+            opts.t_end.to_bits(),
+            opts.sample_dt.to_bits(),
+            opts.max_steps,
+        );
+        match open.iter_mut().position(|(k, _)| *k == key) {
+            Some(i) => {
+                open[i].1.push(j);
+                if open[i].1.len() == LANES {
+                    groups.push(open.swap_remove(i).1);
+                }
+            }
+            None => open.push((key, vec![j])),
+        }
+    }
+    groups.extend(open.into_iter().map(|(_, g)| g));
+    groups
+}
+
+/// The results of one group of [`lockstep_groups`]: a lone job runs by itself; a lockstep
+/// group checks each job as `simulate` does, then steps the ones that pass together, padding
+/// the lanes with copies of the first (their results dropped).
+fn run_group(
+    jobs: &[(Model, InputSignal, SimOptions)],
+    group: &[usize],
+) -> Vec<(usize, Result<Trajectory>)> {
+    if let [j] = group {
+        let (model, input, opts) = &jobs[*j];
+        return vec![(*j, simulate(model, input, opts))];
+    }
+    let mut out = Vec::with_capacity(group.len());
+    let mut ready = Vec::with_capacity(LANES);
+    for &j in group {
+        let (model, input, opts) = &jobs[j];
+        match prepare(model, input, opts).and_then(|(x0, span)| {
+            let (dt, limit) = checked_rk4_step(model, opts)?;
+            Ok((x0, span, dt, limit))
+        }) {
+            Ok(prepared) => ready.push((j, prepared)),
+            Err(e) => out.push((j, Err(e))),
+        }
+    }
+    let Some((_, (_, span, dt, _))) = ready.first() else {
+        return out;
+    };
+    // The lanes share the span (the grouping key); each watches its own model's precharge.
+    let (span, dt) = (*span, *dt);
+    let lane = |k: usize| {
+        let (j, (x0, _, _, _)) = &ready[k.min(ready.len() - 1)];
+        let (model, input, _) = &jobs[*j];
+        Lane {
+            model,
+            input,
+            x0: x0.as_slice(),
+        }
+    };
+    let lanes: [Lane<'_>; LANES] = std::array::from_fn(lane);
+    match rk4_batch(lanes, &span, dt) {
+        Ok(results) => {
+            for ((j, (_, _, _, limit)), result) in ready.iter().zip(results) {
+                out.push((
+                    *j,
+                    result.map(|mut traj| {
+                        traj.stability = Some(*limit);
+                        traj
+                    }),
+                ));
+            }
+        }
+        Err(e) => out.extend(ready.iter().map(|(j, _)| (*j, Err(e.clone())))),
+    }
+    out
+}
+
+/// [`rk4_lockstep`] on [`LANES`] runs, compiled for AVX2 where the processor has it (the
+/// lanes' arithmetic is the same IEEE operations either way: no fused multiply–add).
+fn rk4_batch(
+    lanes: [Lane<'_>; LANES],
+    span: &Span,
+    dt: f64,
+) -> Result<[Result<Trajectory>; LANES]> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { rk4_batch_avx2(lanes, span, dt) };
+        }
+    }
+    rk4_lockstep::<LANES>(lanes, span, dt)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rk4_batch_avx2(
+    lanes: [Lane<'_>; LANES],
+    span: &Span,
+    dt: f64,
+) -> Result<[Result<Trajectory>; LANES]> {
+    rk4_lockstep::<LANES>(lanes, span, dt)
 }
 
 #[cfg(test)]

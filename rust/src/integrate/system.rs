@@ -3,6 +3,7 @@
 //! model about static equilibrium.
 
 use crate::error::KdsError;
+use crate::model::kernel::Constants;
 use crate::model::{Model, MAX_STATES, N_INPUTS, P_A1};
 
 /// Extra states that integrate the power balance: input work, dissipated work, and the
@@ -34,6 +35,8 @@ pub(crate) struct Nonlinear<'a> {
     pub model: &'a Model,
     pub energy: bool,
     pub n_model: usize,
+    /// The RHS kernel's constants, built once per run rather than per call.
+    kernel: Constants<1>,
 }
 
 impl<'a> Nonlinear<'a> {
@@ -42,6 +45,7 @@ impl<'a> Nonlinear<'a> {
             model,
             energy,
             n_model: model.n_states(),
+            kernel: Constants::new([model]),
         }
     }
 }
@@ -56,7 +60,8 @@ impl System for Nonlinear<'_> {
     #[inline(always)]
     fn rhs(&self, x: &[f64], u: &[f64; N_INPUTS], rate: &[f64; N_INPUTS], dx: &mut [f64]) {
         let n = self.n_model;
-        self.model.rhs(&x[..n], u, &mut dx[..n]);
+        self.kernel
+            .rhs_slices(self.model.suspension, &x[..n], u, &mut dx[..n]);
         if self.energy {
             let pb = self.model.power_balance(&x[..n], u, rate);
             dx[n] = pb.input;

@@ -4,14 +4,15 @@
 //! x = [q, q̇ (, X_H)] with X_H = [P_ft, P_fb, P_rt, P_rb, P_a1, P_a2, q_ft, q_fb, q_rt, q_rb]
 //! (absolute pressures). Inputs u = [z_gA, z_gB, z_gC, z_gD, M_x].
 //!
-//! This file: the derived constants and the nonlinear right-hand side, written element by
-//! element (springs, tyres, bars, cylinders, lines, accumulators): it is the hot loop. Beside
-//! it: `linear` (the matrices, assembled from the quadratic energies, so the test
+//! This file: the derived constants and the state layout. Beside it: `kernel` (the nonlinear
+//! right-hand side, written element by element — springs, tyres, bars, cylinders, lines,
+//! accumulators — on fixed-size lanes: it is the hot loop), `linear` (the matrices, assembled from the quadratic energies, so the test
 //! "linearization = finite differences of the RHS" compares two independent derivations),
 //! `energy` (stores and power balance) and `channels` (the derived channels of a history).
 
 mod channels;
 mod energy;
+pub(crate) mod kernel;
 mod linear;
 
 pub use channels::{channel_names, Channels};
@@ -380,89 +381,10 @@ impl Model {
     }
 
     /// The nonlinear right-hand side ẋ = f(x, u). `x` and `dx` have `n_states()` entries and `u`
-    /// five; the state must pass `check_state` (integrators check it as they go).
+    /// five; the state must pass `check_state` (integrators check it as they go). The formula
+    /// is written once, on lanes, in `kernel` (the hot loop's form); this is its single lane.
     pub fn rhs(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        let nq = self.n_q();
-        let (q, v) = (&x[..nq], &x[nq..2 * nq]);
-        dx[..nq].copy_from_slice(v);
-        let mut force = [0.0f64; 11];
-        let delta = self.compressions(q);
-        let delta_rate = self.compressions(v);
-        // Station forces, compression positive: what the suspension pushes the body up with.
-        let mut station: [f64; 4] = std::array::from_fn(|i| {
-            self.spring_rate[i] * delta[i] + self.damping[i] * delta_rate[i]
-        });
-        match self.suspension {
-            Suspension::Conventional => {
-                for axle in 0..2 {
-                    let (l, r) = (2 * axle, 2 * axle + 1);
-                    let w = self.bar_rate[axle] * (delta[l] - delta[r]);
-                    station[l] += w;
-                    station[r] -= w;
-                }
-            }
-            Suspension::Kds => {
-                let tau = self.half_bar_torques(q, &delta);
-                // Multiply by 1/l_1: one division per call instead of four on the hot path.
-                let inv_l_1 = 1.0 / self.params.l_1;
-                for i in 0..4 {
-                    station[i] += tau[i] * inv_l_1;
-                    force[BETA + i] += tau[i];
-                }
-                self.hydraulic_rhs(x, &mut force, &mut dx[2 * nq..]);
-            }
-        }
-        for i in 0..4 {
-            force[0] += station[i];
-            force[1] += self.station_x[i] * station[i];
-            force[2] += self.station_y[i] * station[i];
-            force[WHEEL + i] += -station[i] + self.tyre_rate * (u[i] - q[WHEEL + i]);
-        }
-        force[2] += u[4];
-        for j in 0..nq {
-            dx[nq + j] = force[j] * self.inverse_mass[j];
-        }
-    }
-
-    /// Pressure, flow and accumulator derivatives, and the cylinder forces on β.
-    #[inline(always)]
-    fn hydraulic_rhs(&self, x: &[f64], force: &mut [f64; 11], dh: &mut [f64]) {
-        let hy = &self.hydraulics;
-        let nq = 11;
-        let hs = &x[2 * nq..];
-        let l_2 = self.params.l_2;
-        for axle in 0..2 {
-            let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
-            let stroke = l_2 * (x[bl] - x[br]);
-            let stroke_rate = l_2 * (x[nq + bl] - x[nq + br]);
-            let (top, bottom) = (P_FT + 2 * axle, P_FT + 2 * axle + 1);
-            let (p_top, p_bottom) = (hs[top], hs[bottom]);
-            let f = self.cylinder_force(p_top, p_bottom);
-            force[bl] -= l_2 * f;
-            force[br] += l_2 * f;
-            let [v_top, v_bottom] = hy.chamber_volumes(stroke);
-            let leak = (p_top - p_bottom) * hy.leak_conductance;
-            dh[top] = hy.bulk_modulus / v_top * (hy.area_top * stroke_rate - hs[Q_FT + top] - leak);
-            dh[bottom] = hy.bulk_modulus / v_bottom
-                * (-hy.area_bottom * stroke_rate - hs[Q_FT + bottom] + leak);
-        }
-        let inv_n = 1.0 / hy.polytropic_index;
-        let gas_scale = hy.polytropic_index / hy.gas_volume;
-        let inv_inertance = 1.0 / hy.inertance;
-        for acc in 0..2 {
-            let p_a = hs[P_A1 + acc];
-            // Circuit 1 (acc 0) collects the top chambers ft, rt; circuit 2 the bottom ones.
-            let inflow = hs[Q_FT + acc] + hs[Q_FT + 2 + acc];
-            // n P_a / V_g with V_g = V_g0 (P_0/P_a)^(1/n); exp∘ln is cheaper than powf here.
-            let volume_ratio = ((p_a / hy.mean_pressure).ln() * inv_n).exp();
-            dh[P_A1 + acc] = gas_scale * p_a * volume_ratio * inflow;
-        }
-        for j in 0..N_CHAMBERS {
-            let flow = hs[Q_FT + j];
-            let drop = hs[P_FT + j] - hs[P_A1 + j % 2];
-            dh[Q_FT + j] = (drop - hy.resistance * flow - hy.quadratic_loss * flow * flow.abs())
-                * inv_inertance;
-        }
+        kernel::Constants::new([self]).rhs_slices(self.suspension, x, u, dx);
     }
 }
 

@@ -1,0 +1,304 @@
+//! Fixed-step RK4 on the nonlinear model for `W` runs in lockstep ([`Lanes`]): the product's
+//! hot loop, for one run (`W = 1`) and for batches (`W = LANES`, one vector register group).
+//!
+//! What the loop does not pay for, and how that stays safe:
+//! - fixed-size state arrays of the model's own size (14 or 32): no run-time loop lengths, no
+//!   bounds checks, no copies between slices;
+//! - the health check (finite, chambers not emptied, pressures positive) runs every
+//!   [`CHECK_EVERY`] steps, not every step. The state at the last passing check is kept; a run
+//!   that fails a check is replayed alone from there, checking every step, so its error names
+//!   the first failing step exactly as a per-step check would (the replay is bit-identical);
+//! - the precharge watch is two comparisons per lane and step.
+//!
+//! Every lane runs the same IEEE operations as the run alone, so a run in a batch is
+//! bit-identical to the run by itself.
+
+use super::recorder::Recorder;
+use super::system::Nonlinear;
+use super::trajectory::{Stats, Trajectory};
+use super::{fixed_step_grid, integration_error, Span};
+use crate::error::{KdsError, Result};
+use crate::interrupt::CHECK_EVERY;
+use crate::lanes::Lanes;
+use crate::model::kernel::{Constants, N_KDS, N_VCS};
+use crate::model::{Model, N_INPUTS, P_A1};
+use crate::params::Suspension;
+use crate::signal::{Cursor, InputSignal};
+
+/// Runs per batch group: four f64 fill one 256-bit register.
+pub const LANES: usize = 4;
+
+/// One run of a lockstep group.
+pub(crate) struct Lane<'a> {
+    pub model: &'a Model,
+    pub input: &'a InputSignal,
+    pub x0: &'a [f64],
+}
+
+/// The model's equations for the state size `N` (14: VCS, 32: VKDS).
+trait Equations<const W: usize, const N: usize> {
+    fn rhs(c: &Constants<W>, x: &[Lanes<W>; N], u: &[Lanes<W>; N_INPUTS], dx: &mut [Lanes<W>; N]);
+}
+
+struct Vcs;
+struct Kds;
+
+impl<const W: usize> Equations<W, N_VCS> for Vcs {
+    #[inline(always)]
+    fn rhs(
+        c: &Constants<W>,
+        x: &[Lanes<W>; N_VCS],
+        u: &[Lanes<W>; N_INPUTS],
+        dx: &mut [Lanes<W>; N_VCS],
+    ) {
+        c.rhs_vcs(x, u, dx)
+    }
+}
+
+impl<const W: usize> Equations<W, N_KDS> for Kds {
+    #[inline(always)]
+    fn rhs(
+        c: &Constants<W>,
+        x: &[Lanes<W>; N_KDS],
+        u: &[Lanes<W>; N_INPUTS],
+        dx: &mut [Lanes<W>; N_KDS],
+    ) {
+        c.rhs_kds(x, u, dx)
+    }
+}
+
+/// RK4 with step `dt` on `W` runs of one suspension sharing `span`: one result per run (an
+/// interrupt ends them all). Inlined, so that a caller compiled for wider vectors (the AVX2
+/// batch entry) compiles the whole loop for them.
+#[inline(always)]
+pub(crate) fn rk4_lockstep<const W: usize>(
+    lanes: [Lane<'_>; W],
+    span: &Span,
+    dt: f64,
+) -> Result<[Result<Trajectory>; W]> {
+    match lanes[0].model.suspension {
+        Suspension::Conventional => run::<W, N_VCS, Vcs>(lanes, span, dt),
+        Suspension::Kds => run::<W, N_KDS, Kds>(lanes, span, dt),
+    }
+}
+
+/// The inputs of every lane at `t` from their cursors (each seeks the segment holding `t`).
+#[inline(always)]
+fn inputs_at<const W: usize>(cursors: &mut [Cursor<'_>; W], t: f64) -> [Lanes<W>; N_INPUTS] {
+    let mut u = [Lanes::ZERO; N_INPUTS];
+    for (l, cursor) in cursors.iter_mut().enumerate() {
+        cursor.seek(t);
+        let v = cursor.value(t);
+        for c in 0..N_INPUTS {
+            u[c].0[l] = v[c];
+        }
+    }
+    u
+}
+
+fn lane_state<const W: usize, const N: usize>(x: &[Lanes<W>; N], l: usize) -> [f64; N] {
+    let mut state = [0.0; N];
+    for i in 0..N {
+        state[i] = x[i].0[l];
+    }
+    state
+}
+
+/// The stage derivatives and stage state of one RK4 step, kept across steps (every entry is
+/// written before it is read, so they are never cleared).
+struct Work<const W: usize, const N: usize> {
+    k: [[Lanes<W>; N]; 4],
+    stage: [Lanes<W>; N],
+}
+
+impl<const W: usize, const N: usize> Work<W, N> {
+    fn new() -> Self {
+        Work {
+            k: [[Lanes::ZERO; N]; 4],
+            stage: [Lanes::ZERO; N],
+        }
+    }
+}
+
+/// One RK4 step of all lanes from `x` at `t` (inputs `u0` at t, `uh` at t + dt/2, `u1` at
+/// t + dt), in the arithmetic order of [`super::rk4`].
+#[inline(always)]
+fn step<const W: usize, const N: usize, E: Equations<W, N>>(
+    c: &Constants<W>,
+    x: &mut [Lanes<W>; N],
+    inputs: [&[Lanes<W>; N_INPUTS]; 3],
+    dt: f64,
+    work: &mut Work<W, N>,
+) {
+    let [u0, uh, u1] = inputs;
+    let (half, sixth) = (0.5 * dt, dt / 6.0);
+    let [k1, k2, k3, k4] = &mut work.k;
+    let stage = &mut work.stage;
+    E::rhs(c, x, u0, k1);
+    for i in 0..N {
+        stage[i] = x[i] + half * k1[i];
+    }
+    E::rhs(c, stage, uh, k2);
+    for i in 0..N {
+        stage[i] = x[i] + half * k2[i];
+    }
+    E::rhs(c, stage, uh, k3);
+    for i in 0..N {
+        stage[i] = x[i] + dt * k3[i];
+    }
+    E::rhs(c, stage, u1, k4);
+    for i in 0..N {
+        x[i] += sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }
+}
+
+#[inline(always)]
+fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
+    lanes: [Lane<'_>; W],
+    span: &Span,
+    dt: f64,
+) -> Result<[Result<Trajectory>; W]> {
+    let (steps, stride) = fixed_step_grid(span.t_end, dt, span.sample_dt, span.max_steps)?;
+    let models: [&Model; W] = std::array::from_fn(|l| lanes[l].model);
+    let c = Constants::<W>::new(models);
+    let suspension = models[0].suspension;
+    let systems: [Nonlinear<'_>; W] = std::array::from_fn(|l| Nonlinear::new(models[l], false));
+    let mut recorders: [Recorder; W] =
+        std::array::from_fn(|l| Recorder::new(N, steps / stride + 2, false, models[l].params.P_p));
+    let mut cursors: [Cursor<'_>; W] = std::array::from_fn(|l| lanes[l].input.cursor());
+    let mut x: [Lanes<W>; N] =
+        std::array::from_fn(|i| Lanes(std::array::from_fn(|l| lanes[l].x0[i])));
+    for l in 0..W {
+        recorders[l].record(&systems[l], 0.0, &lane_state(&x, l), &mut cursors[l]);
+    }
+    // Precharge watch: the accumulator pressures' index (VKDS) and each lane's precharge.
+    let accumulator = (suspension == Suspension::Kds).then_some(2 * 11 + P_A1);
+    let precharge: [f64; W] = std::array::from_fn(|l| models[l].params.P_p);
+    let mut below_precharge = [[false; 2]; W];
+    let mut failed: [Option<KdsError>; W] = std::array::from_fn(|_| None);
+    let mut checkpoint = (0usize, x);
+    let mut u0 = inputs_at(&mut cursors, 0.0);
+    let mut work = Work::new();
+    for step_index in 0..steps {
+        if step_index % CHECK_EVERY == 0 {
+            crate::interrupt::check()?;
+            check_lanes::<W, N, E>(
+                &c,
+                &lanes,
+                &mut x,
+                &mut checkpoint,
+                step_index,
+                dt,
+                &mut failed,
+            );
+        }
+        let t = step_index as f64 * dt;
+        let (tm, t1) = (t + 0.5 * dt, (step_index + 1) as f64 * dt);
+        let uh = inputs_at(&mut cursors, tm);
+        // The step's own segment gives the input at its end (as rk4.rs: seek t1 after tm).
+        let u1 = inputs_at(&mut cursors, t1);
+        step::<W, N, E>(&c, &mut x, [&u0, &uh, &u1], dt, &mut work);
+        u0 = u1;
+        if let Some(a) = accumulator {
+            for l in 0..W {
+                let below = [x[a].0[l] < precharge[l], x[a + 1].0[l] < precharge[l]];
+                if (below[0] && !below_precharge[l][0]) || (below[1] && !below_precharge[l][1]) {
+                    recorders[l].watch(&systems[l], t1, &lane_state(&x, l));
+                    below_precharge[l][0] |= below[0];
+                    below_precharge[l][1] |= below[1];
+                }
+            }
+        }
+        if (step_index + 1) % stride == 0 || step_index + 1 == steps {
+            for l in 0..W {
+                if failed[l].is_none() {
+                    recorders[l].record(&systems[l], t1, &lane_state(&x, l), &mut cursors[l]);
+                }
+            }
+            // record() seeks t1 too: the cursors are where the next step expects them.
+        }
+    }
+    check_lanes::<W, N, E>(&c, &lanes, &mut x, &mut checkpoint, steps, dt, &mut failed);
+    let mut recorders = recorders.into_iter();
+    Ok(std::array::from_fn(|l| {
+        let mut traj = recorders.next().expect("one recorder per lane").traj;
+        match failed[l].take() {
+            Some(error) => Err(error),
+            None => {
+                traj.stats = Stats {
+                    steps,
+                    rejected: 0,
+                    rhs_evaluations: 4 * steps + traj.stats.rhs_evaluations,
+                    dt_min: dt,
+                    dt_max: dt,
+                };
+                Ok(traj)
+            }
+        }
+    }))
+}
+
+/// The periodic health check at step `now`: each lane that fails it is replayed from the last
+/// checkpoint to find the first failing step (its error), and is then parked at its
+/// equilibrium so that its arithmetic stays tame while the others go on. The checkpoint
+/// moves to `now`.
+fn check_lanes<const W: usize, const N: usize, E: Equations<1, N>>(
+    c: &Constants<W>,
+    lanes: &[Lane<'_>; W],
+    x: &mut [Lanes<W>; N],
+    checkpoint: &mut (usize, [Lanes<W>; N]),
+    now: usize,
+    dt: f64,
+    failed: &mut [Option<KdsError>; W],
+) {
+    let health = c.healthy(lanes[0].model.suspension, x);
+    for l in 0..W {
+        if health[l] || failed[l].is_some() {
+            continue;
+        }
+        let (from, start) = (checkpoint.0, lane_state(&checkpoint.1, l));
+        failed[l] = Some(replay::<N, E>(&lanes[l], start, from, now, dt));
+        let equilibrium = lanes[l].model.equilibrium();
+        for i in 0..N {
+            x[i].0[l] = equilibrium[i];
+        }
+    }
+    *checkpoint = (now, *x);
+}
+
+/// Step one lane alone from `x` at step `from` to `to`, checking every step, and return the
+/// error of the first step whose state fails the check.
+fn replay<const N: usize, E: Equations<1, N>>(
+    lane: &Lane<'_>,
+    x: [f64; N],
+    from: usize,
+    to: usize,
+    dt: f64,
+) -> KdsError {
+    let model = lane.model;
+    let c = Constants::<1>::new([model]);
+    let sys = Nonlinear::new(model, false);
+    let mut cursor = [lane.input.cursor()];
+    let mut xl: [Lanes<1>; N] = std::array::from_fn(|i| Lanes([x[i]]));
+    let mut u0 = inputs_at(&mut cursor, from as f64 * dt);
+    let mut work = Work::new();
+    for step_index in from..to {
+        let t = step_index as f64 * dt;
+        let (tm, t1) = (t + 0.5 * dt, (step_index + 1) as f64 * dt);
+        let uh = inputs_at(&mut cursor, tm);
+        let u1 = inputs_at(&mut cursor, t1);
+        step::<1, N, E>(&c, &mut xl, [&u0, &uh, &u1], dt, &mut work);
+        u0 = u1;
+        if !c.healthy(model.suspension, &xl)[0] {
+            let state = lane_state(&xl, 0);
+            return integration_error(t1, dt, super::system::System::diagnose(&sys, &state));
+        }
+    }
+    // The replay is deterministic and reproduces the failure; should it not, say where the
+    // check saw it.
+    integration_error(
+        to as f64 * dt,
+        dt,
+        "the state left the model's domain (seen at a periodic check)",
+    )
+}
