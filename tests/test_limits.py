@@ -74,8 +74,9 @@ def run_child(code: str, env: dict[str, str] | None = None) -> list[dict[str, ob
     return results
 
 
-# One row of a sample of the paper VKDS (t, 32 states, 32 derivatives, 5 inputs, 5 rates), B.
-ROW = 8 * (1 + 32 + 32 + 5 + 5)
+# One row of a sample of the paper VKDS (t, 32 states, 5 inputs, 5 rates), B: held once (NumPy
+# reads the run's own arrays; derivatives are evaluated on request).
+ROW = 8 * (1 + 32 + 5 + 5)
 
 
 def test_the_known_aborts_are_refused_with_their_size() -> None:
@@ -85,11 +86,11 @@ def test_the_known_aborts_are_refused_with_their_size() -> None:
         attempt("adaptive 1e5 s", lambda: v.simulate(fish, t_end=1e5, method="adaptive"))
         attempt("rk4 1e5 s", lambda: v.simulate(fish, t_end=1e5, max_steps=10**12))
         attempt("rk4 tiny sample_dt",
-                lambda: v.simulate(fish, t_end=100.0, dt=1e-5, sample_dt=1e-5, max_steps=10**9))
+                lambda: v.simulate(fish, t_end=200.0, dt=1e-5, sample_dt=1e-5, max_steps=10**9))
         attempt("exact 1e6 s", lambda: v.simulate(fish, t_end=1e6, method="exact",
                                                   dynamics="linear", max_steps=10**12))
         attempt("t_end 1e300", lambda: v.simulate(fish, t_end=1e300))
-        attempt("batch", lambda: simulate_batch([(v, fish)] * 40, t_end=100.0, threads=1))
+        attempt("batch", lambda: simulate_batch([(v, fish)] * 40, t_end=400.0, threads=1))
         attempt("road 1e12 m", lambda: road.iso8608("C", length_m=1e12, dx_m=0.05, seed=1))
         attempt("road dx 1e-12", lambda: road.iso8608("C", length_m=500.0, dx_m=1e-12, seed=1))
         tracks = road.Tracks.synthesize("C", 1)
@@ -103,10 +104,10 @@ def test_the_known_aborts_are_refused_with_their_size() -> None:
     true_bytes = {
         "adaptive 1e5 s": 1e8 * ROW,
         "rk4 1e5 s": 1e8 * ROW,
-        "rk4 tiny sample_dt": 1e7 * ROW,
+        "rk4 tiny sample_dt": 2e7 * ROW,
         "exact 1e6 s": 1e9 * ROW,
         "t_end 1e300": 1e303 * ROW,
-        "batch": 40 * 1e5 * ROW,
+        "batch": 40 * 4e5 * ROW,
         "road 1e12 m": 2e13 * 8,
         "road dx 1e-12": 5e14 * 8,
         "Tracks.sample": 1e12 * 8,
@@ -127,7 +128,7 @@ def test_the_known_aborts_are_refused_with_their_size() -> None:
 def test_the_limit_comes_from_the_environment_and_a_normal_run_passes_under_the_default() -> None:
     code = """
     attempt("limit", lambda: out.append({"limit": kds.memory_limit()}))
-    attempt("2 s run", lambda: v.simulate(scenarios.fishhook(), t_end=2.0))
+    attempt("4 s run", lambda: v.simulate(scenarios.fishhook(), t_end=4.0))
     """
     small = run_child(code, env={"KDS_MEMORY_LIMIT": "1M"})
     assert small[0] == {"limit": 1 << 20}
@@ -143,9 +144,9 @@ def test_set_memory_limit_changes_what_is_refused(vkds: kds.Vehicle) -> None:
     kds.set_memory_limit("1M")
     assert kds.memory_limit() == 1 << 20
     with pytest.raises(MemoryLimitError) as info:
-        vkds.simulate(fish, t_end=2.0)
-    # 2001 samples and the final one, each counted twice (the core's and NumPy's copies).
-    assert info.value.bytes >= 2001 * ROW * 2
+        vkds.simulate(fish, t_end=4.0)
+    # 4001 samples and the final one.
+    assert info.value.bytes >= 4001 * ROW
     assert info.value.limit == 1 << 20
     kds.set_memory_limit("16M")
     assert len(vkds.simulate(fish, t_end=2.0)) == 2001
@@ -159,9 +160,12 @@ def test_copies_and_derived_series_are_counted(vkds: kds.Vehicle) -> None:
         r.trajectory.channels()
     with pytest.raises(MemoryLimitError, match="energy series"):
         _ = r.trajectory.energy
-    with pytest.raises(MemoryLimitError, match="trajectory states") as info:
-        _ = r.trajectory.states
+    with pytest.raises(MemoryLimitError, match="trajectory derivatives") as info:
+        _ = r.derivatives
     assert info.value.bytes == n * 32 * 8
+    # The sampled arrays are the run's own, read-only: reading them allocates nothing.
+    states = r.trajectory.states
+    assert np.shares_memory(states, r.states) and not states.flags.writeable
     kds.set_memory_limit(None)
     assert r["roll"].shape == (n,)
     kds.set_memory_limit(n * 8 * 10)
@@ -186,7 +190,7 @@ def test_parallel_and_modal_requests_are_checked(vkds: kds.Vehicle) -> None:
     with pytest.raises(MemoryLimitError, match="wheel input samples"):
         road.wheel_inputs(vkds, "C", 90.0, 100.0, 0.001, seed=1)
     with pytest.raises(MemoryLimitError, match="batch trajectories"):
-        simulate_batch([(vkds, scenarios.fishhook())] * 2, t_end=1.0, threads=1)
+        simulate_batch([(vkds, scenarios.fishhook())] * 2, t_end=2.0, threads=1)
     kds.set_memory_limit(None)
     assert modal.landscape(vkds, 30.0, n=16, threads=1).log_abs_det.shape == (16, 16)
 

@@ -410,8 +410,8 @@ def test_a_trajectory_rebuilt_from_inconsistent_parts_is_refused(vkds):
     with pytest.raises(kds.InvalidInputError, match="states"):
         kds._core.Trajectory(model, *parts)
     parts[1] = states
-    stored, w_in, w_diss, w_comp = parts[5]
-    parts[5] = (stored[:-1], w_in, w_diss, w_comp)
+    stored, w_in, w_diss, w_comp = parts[4]
+    parts[4] = (stored[:-1], w_in, w_diss, w_comp)
     with pytest.raises(kds.InvalidInputError, match="energy"):
         kds._core.Trajectory(model, *parts)
 

@@ -441,13 +441,13 @@ class Trajectory:
         model: Model,
         t: _F64,
         states: _F64,
-        derivatives: _F64,
         inputs: _F64,
         input_rates: _F64,
         energy: _EnergyArrays | None,
         warnings: list[tuple[float, str]],
         stats: _Stats,
         stability: StabilityLimit | None,
+        dynamics: str,
     ) -> Trajectory: ...
     @property
     def t(self) -> _F64: ...
@@ -459,6 +459,8 @@ class Trajectory:
     def inputs(self) -> _F64: ...
     @property
     def input_rates(self) -> _F64: ...
+    @property
+    def dynamics(self) -> str: ...
     @property
     def state_names(self) -> list[str]: ...
     @property

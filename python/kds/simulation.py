@@ -164,8 +164,8 @@ class SimResult:
         self.dynamics = dynamics
         self.trajectory = trajectory
         self.t: _F64 = trajectory.t
+        # The run's own read-only arrays (moved, not copied, out of the core).
         self.states: _F64 = trajectory.states
-        self.derivatives: _F64 = trajectory.derivatives
         self.inputs: _F64 = trajectory.inputs
         self.input_rates: _F64 = trajectory.input_rates
         self.state_names: list[str] = trajectory.state_names
@@ -180,6 +180,12 @@ class SimResult:
         state = dict(self.__dict__)
         state["_derived"] = None  # derived again on first use
         return state
+
+    @property
+    def derivatives(self) -> _F64:
+        """ẋ at the samples (the integrated equations at each sample; computed on request,
+        not stored by the run)."""
+        return self.trajectory.derivatives
 
     @property
     def _channels(self) -> dict[str, _F64]:

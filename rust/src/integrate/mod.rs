@@ -300,13 +300,13 @@ pub fn sample_count(t_end: f64, sample_dt: f64) -> f64 {
     (t_end / sample_dt).floor() + 2.0
 }
 
-/// Bytes one sample of a run of `model` costs at its peak: t, states, derivatives, inputs,
-/// input rates and the energy track, twice (the core's trajectory and the NumPy copies Python
-/// reads), plus the adaptive method's list of sample times.
+/// Bytes one sample of a run of `model` costs at its peak: t, states, inputs, input rates and
+/// the energy track (held once: Python reads the run's own arrays, and derivatives are
+/// evaluated on request), plus the adaptive method's list of sample times.
 pub fn bytes_per_sample(model: &Model, track_energy: bool) -> usize {
     let energy = if track_energy { 4 } else { 0 };
-    let row = 1 + 2 * model.n_states() + 2 * N_INPUTS + energy;
-    8 * (2 * row + 1)
+    let row = 1 + model.n_states() + 2 * N_INPUTS + energy;
+    8 * (row + 1)
 }
 
 /// The peak bytes of the trajectory of the run `opts` asks of `model` (see

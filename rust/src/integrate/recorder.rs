@@ -1,7 +1,9 @@
-//! The recorder every integrator writes its samples through: states, derivatives, inputs and
-//! input rates at a sample time, the energy track, and the precharge warning of MODEL.md §3.
+//! The recorder every integrator writes its samples through: states, inputs and input rates at
+//! a sample time, the energy track, and the precharge warning of MODEL.md §3. Derivatives are
+//! not stored: they are ẋ = f(x, u) of what is, and [`Trajectory::derivatives`] evaluates them
+//! when asked (a third of a sample's memory saved, and no RHS call per sample).
 
-use super::system::{System, BUF};
+use super::system::System;
 use super::trajectory::{EnergyTrack, SimWarning, Trajectory};
 use crate::model::N_INPUTS;
 use crate::signal::Cursor;
@@ -22,11 +24,11 @@ impl Recorder {
             n_states: n_model,
             ..Trajectory::default()
         };
-        traj.t.reserve(samples);
-        traj.states.reserve(samples * n_model);
-        traj.derivatives.reserve(samples * n_model);
-        traj.inputs.reserve(samples * N_INPUTS);
-        traj.input_rates.reserve(samples * N_INPUTS);
+        // Exactly what the run will record: no doubling of a growing Vec on a long run.
+        traj.t.reserve_exact(samples);
+        traj.states.reserve_exact(samples * n_model);
+        traj.inputs.reserve_exact(samples * N_INPUTS);
+        traj.input_rates.reserve_exact(samples * N_INPUTS);
         if track_energy {
             traj.energy = Some(EnergyTrack::default());
         }
@@ -39,17 +41,14 @@ impl Recorder {
         }
     }
 
-    /// Record the sample (t, x) with the inputs there and ẋ from the system's equations.
+    /// Record the sample (t, x) with the inputs there.
     pub fn record<S: System>(&mut self, sys: &S, t: f64, x: &[f64], cursor: &mut Cursor<'_>) {
         cursor.seek(t);
         let (u, rate) = (cursor.value(t), cursor.rate());
-        let mut dx = [0.0; BUF];
-        sys.rhs(x, &u, &rate, &mut dx[..sys.n()]);
-        self.traj.stats.rhs_evaluations += 1;
+        self.traj.dynamics = sys.dynamics();
         let n = self.n_model;
         self.traj.t.push(t);
         self.traj.states.extend_from_slice(&x[..n]);
-        self.traj.derivatives.extend_from_slice(&dx[..n]);
         self.traj.inputs.extend_from_slice(&u);
         self.traj.input_rates.extend_from_slice(&rate);
         if self.track_energy {

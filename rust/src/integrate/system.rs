@@ -2,6 +2,7 @@
 //! nonlinear model (with the optional work quadratures of the power balance) and the linear
 //! model about static equilibrium.
 
+use super::Dynamics;
 use crate::error::KdsError;
 use crate::model::kernel::Constants;
 use crate::model::{Model, MAX_STATES, N_INPUTS, P_A1};
@@ -25,6 +26,8 @@ pub(crate) trait System {
     fn diagnose(&self, x: &[f64]) -> String;
     /// Accumulator pressures (nonlinear VKDS) for the precharge warning.
     fn accumulators(&self, x: &[f64]) -> Option<[f64; 2]>;
+    /// Which equations these are (what a trajectory evaluates its derivatives with).
+    fn dynamics(&self) -> Dynamics;
     fn energy(&self, _x: &[f64], _u: &[f64; N_INPUTS]) -> Option<f64> {
         None
     }
@@ -98,6 +101,9 @@ impl System for Nonlinear<'_> {
             Err(e) => e.to_string(),
             Ok(()) => "the state left the model's domain".into(),
         }
+    }
+    fn dynamics(&self) -> Dynamics {
+        Dynamics::Nonlinear
     }
     fn accumulators(&self, x: &[f64]) -> Option<[f64; 2]> {
         if self.model.is_kds() {
@@ -173,6 +179,9 @@ impl System for Linear {
             Some(i) => format!("state {} must be finite, got {}", self.names[i], x[i]),
             None => "the state left the model's domain".into(),
         }
+    }
+    fn dynamics(&self) -> Dynamics {
+        Dynamics::Linear
     }
     fn accumulators(&self, _x: &[f64]) -> Option<[f64; 2]> {
         None

@@ -2,7 +2,10 @@
 //! channels of that history (computed on request, so a run that never reads them pays nothing).
 
 use super::stability::StabilityLimit;
-use crate::model::{Channels, Model};
+use super::system::{Linear, System};
+use super::Dynamics;
+use crate::model::kernel::Constants;
+use crate::model::{Channels, Model, N_INPUTS};
 
 /// Something worth knowing about a run that did not stop it.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,8 +55,6 @@ pub struct Trajectory {
     pub t: Vec<f64>,
     /// Absolute states (pressures in Pa absolute, also for the linear model).
     pub states: Vec<f64>,
-    /// ẋ at the samples (from the integrated equations).
-    pub derivatives: Vec<f64>,
     pub inputs: Vec<f64>,
     /// Derivative of the input interpolant (road velocities m/s, moment rate N m/s).
     pub input_rates: Vec<f64>,
@@ -62,6 +63,14 @@ pub struct Trajectory {
     pub stats: Stats,
     /// The RK4 stability limit checked before a fixed-step run.
     pub stability: Option<StabilityLimit>,
+    /// The equations integrated (the derivatives are those of these).
+    pub dynamics: Dynamics,
+}
+
+impl Default for Dynamics {
+    fn default() -> Self {
+        Dynamics::Nonlinear
+    }
 }
 
 /// Names of the energy channels, in the order [`Trajectory::channels`] appends them.
@@ -77,21 +86,20 @@ impl Trajectory {
     /// Every channel of this history for the `model` that produced it: the model's derived
     /// channels ([`Model::channels`]) and, when the energy was tracked, the energy channels.
     pub fn channels(&self, model: &Model) -> Channels {
-        let mut ch = model.channels(&self.states, &self.derivatives, &self.inputs);
-        if let Some(e) = &self.energy {
-            let residual = e.residual();
-            let columns = [
-                &e.stored,
-                &e.work_input,
-                &e.work_dissipated,
-                &e.work_compressibility,
-                &residual,
-            ];
-            for (name, column) in ENERGY_CHANNELS.iter().zip(columns) {
-                ch.push(name, column);
-            }
-        }
-        ch
+        channels_of(
+            model,
+            self.dynamics,
+            &self.states,
+            &self.inputs,
+            self.energy.as_ref(),
+        )
+    }
+
+    /// ẋ at the samples, row-major like `states`: the integrated equations (`dynamics`) at
+    /// each sample's state and input, the same values the integrator's own evaluation there
+    /// gives.
+    pub fn derivatives(&self, model: &Model) -> Vec<f64> {
+        derivatives_of(model, self.dynamics, &self.states, &self.inputs)
     }
 
     /// Number of samples.
@@ -102,4 +110,62 @@ impl Trajectory {
     pub fn is_empty(&self) -> bool {
         self.t.is_empty()
     }
+}
+
+/// [`Trajectory::channels`] of sampled arrays held elsewhere (the binding keeps them in NumPy).
+pub fn channels_of(
+    model: &Model,
+    dynamics: Dynamics,
+    states: &[f64],
+    inputs: &[f64],
+    energy: Option<&EnergyTrack>,
+) -> Channels {
+    let derivatives = derivatives_of(model, dynamics, states, inputs);
+    let mut ch = model.channels(states, &derivatives, inputs);
+    if let Some(e) = energy {
+        let residual = e.residual();
+        let columns = [
+            &e.stored,
+            &e.work_input,
+            &e.work_dissipated,
+            &e.work_compressibility,
+            &residual,
+        ];
+        for (name, column) in ENERGY_CHANNELS.iter().zip(columns) {
+            ch.push(name, column);
+        }
+    }
+    ch
+}
+
+/// [`Trajectory::derivatives`] of sampled arrays held elsewhere.
+pub fn derivatives_of(
+    model: &Model,
+    dynamics: Dynamics,
+    states: &[f64],
+    inputs: &[f64],
+) -> Vec<f64> {
+    let n = model.n_states();
+    let mut out = vec![0.0; states.len()];
+    let rows = states
+        .chunks_exact(n)
+        .zip(inputs.chunks_exact(N_INPUTS))
+        .zip(out.chunks_exact_mut(n));
+    match dynamics {
+        Dynamics::Nonlinear => {
+            let kernel = Constants::new([model]);
+            for ((x, u), dx) in rows {
+                kernel.rhs_slices(model.suspension, x, u, dx);
+            }
+        }
+        Dynamics::Linear => {
+            let linear = Linear::new(model);
+            for ((x, u), dx) in rows {
+                let mut input = [0.0; N_INPUTS];
+                input.copy_from_slice(u);
+                linear.rhs(x, &input, &[0.0; N_INPUTS], dx);
+            }
+        }
+    }
+    out
 }

@@ -12,23 +12,11 @@ use crate::integrate::{
 use crate::model::{channel_names as names_of, Model, GRAVITY, N_INPUTS};
 use crate::params::Suspension;
 use crate::signal::InputSignal;
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{
+    PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
 use pyo3::prelude::*;
 use pyo3::types::{PyComplex, PyDict, PyList, PyTuple};
-
-/// A copy of `data` as NumPy rows of `cols`, refused above the memory limit (`what` names it).
-fn rows<'py>(
-    py: Python<'py>,
-    what: &str,
-    data: &[f64],
-    cols: usize,
-) -> PyResult<Bound<'py, PyAny>> {
-    crate::limits::reserve(what, data.len() as f64, 8).map_err(to_pyerr)?;
-    let n = data.len().checked_div(cols).unwrap_or(0);
-    Ok(PyArray1::from_slice(py, data)
-        .reshape([n, cols])?
-        .into_any())
-}
 
 fn owned_1d(a: &PyReadonlyArray1<'_, f64>, what: &str) -> PyResult<Vec<f64>> {
     Ok(super::slice_of(a, what)?.to_vec())
@@ -271,10 +259,59 @@ impl PyStabilityLimit {
 
 /// A simulated history of one vehicle: samples, work counters, warnings, and its derived
 /// channels (computed by the core on request).
+///
+/// The sampled arrays are moved, not copied, into NumPy when the run returns (`inner` keeps
+/// the rest): Python reads the run's own memory, read-only, so a long run costs its data once.
 #[pyclass(frozen, module = "kds._core", name = "Trajectory")]
 pub struct PyTrajectory {
     model: Model,
     inner: Trajectory,
+    samples: usize,
+    t: Py<PyArray1<f64>>,
+    states: Py<PyAny>,
+    inputs: Py<PyAny>,
+    input_rates: Py<PyAny>,
+}
+
+/// `data` as a read-only NumPy array of rows of `cols` that owns the Vec's memory (no copy).
+fn into_rows(py: Python<'_>, data: Vec<f64>, cols: usize) -> PyResult<Py<PyAny>> {
+    let n = data.len().checked_div(cols).unwrap_or(0);
+    let array = PyArray1::from_vec(py, data).reshape([n, cols])?.into_any();
+    read_only(&array)?;
+    Ok(array.unbind())
+}
+
+fn read_only(array: &Bound<'_, PyAny>) -> PyResult<()> {
+    let flags = PyDict::new(array.py());
+    flags.set_item("write", false)?;
+    array.call_method("setflags", (), Some(&flags))?;
+    Ok(())
+}
+
+impl PyTrajectory {
+    /// Wrap a finished run, moving its sampled arrays into NumPy.
+    pub(super) fn wrap(py: Python<'_>, model: Model, mut inner: Trajectory) -> PyResult<Self> {
+        let samples = inner.t.len();
+        let n = inner.n_states;
+        let t = PyArray1::from_vec(py, std::mem::take(&mut inner.t));
+        read_only(t.as_any())?;
+        Ok(PyTrajectory {
+            states: into_rows(py, std::mem::take(&mut inner.states), n)?,
+            inputs: into_rows(py, std::mem::take(&mut inner.inputs), N_INPUTS)?,
+            input_rates: into_rows(py, std::mem::take(&mut inner.input_rates), N_INPUTS)?,
+            t: t.unbind(),
+            samples,
+            model,
+            inner,
+        })
+    }
+
+    /// The states and inputs as slices (the arrays are C-contiguous: made by `wrap`).
+    fn with_rows<R>(&self, py: Python<'_>, work: impl FnOnce(&[f64], &[f64]) -> R) -> PyResult<R> {
+        let states = self.states.bind(py).cast::<PyArray2<f64>>()?.readonly();
+        let inputs = self.inputs.bind(py).cast::<PyArray2<f64>>()?.readonly();
+        Ok(work(states.as_slice()?, inputs.as_slice()?))
+    }
 }
 
 type Energy4<'py> = (
@@ -289,8 +326,8 @@ type StatsTuple = (usize, usize, usize, f64, f64);
 impl PyTrajectory {
     /// Rebuild a trajectory from its parts (what unpickling does).
     #[new]
-    #[pyo3(signature = (model, t, states, derivatives, inputs, input_rates, energy, warnings,
-        stats, stability))]
+    #[pyo3(signature = (model, t, states, inputs, input_rates, energy, warnings, stats,
+        stability, dynamics))]
     #[expect(
         clippy::too_many_arguments,
         reason = "the parts of a trajectory, as __reduce__ hands them back"
@@ -299,19 +336,20 @@ impl PyTrajectory {
         model: &PyModel,
         t: PyReadonlyArray1<'_, f64>,
         states: PyReadonlyArray2<'_, f64>,
-        derivatives: PyReadonlyArray2<'_, f64>,
         inputs: PyReadonlyArray2<'_, f64>,
         input_rates: PyReadonlyArray2<'_, f64>,
         energy: Option<Energy4<'_>>,
         warnings: Vec<(f64, String)>,
         stats: StatsTuple,
         stability: Option<PyRef<'_, PyStabilityLimit>>,
+        dynamics: &str,
     ) -> PyResult<Self> {
+        let py = states.py();
+        let dynamics = Dynamics::parse(dynamics).map_err(to_pyerr)?;
         let n_states = model.inner.n_states();
         let t = owned_1d(&t, "t")?;
         for (what, a, cols) in [
             ("states", &states, n_states),
-            ("derivatives", &derivatives, n_states),
             ("inputs", &inputs, N_INPUTS),
             ("input_rates", &input_rates, N_INPUTS),
         ] {
@@ -349,7 +387,6 @@ impl PyTrajectory {
         let inner = Trajectory {
             n_states,
             states: owned_2d(&states, "states")?,
-            derivatives: owned_2d(&derivatives, "derivatives")?,
             inputs: owned_2d(&inputs, "inputs")?,
             input_rates: owned_2d(&input_rates, "input_rates")?,
             t,
@@ -366,52 +403,54 @@ impl PyTrajectory {
                 dt_max: stats.4,
             },
             stability: stability.map(|s| s.inner),
+            dynamics,
         };
-        Ok(PyTrajectory {
-            model: model.inner.clone(),
-            inner,
-        })
+        PyTrajectory::wrap(py, model.inner.clone(), inner)
     }
 
-    /// Sample times (s).
+    /// Sample times (s), read-only.
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        PyArray1::from_slice(py, &self.inner.t)
+        self.t.bind(py).clone()
     }
-    /// Absolute states, one row per sample (pressures in Pa absolute).
+    /// Absolute states, one row per sample (pressures in Pa absolute), read-only.
     #[getter]
-    fn states<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(
-            py,
-            "trajectory states",
-            &self.inner.states,
-            self.inner.n_states,
-        )
+    fn states<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.states.bind(py).clone()
     }
-    /// ẋ at the samples.
+    /// ẋ at the samples: the integrated equations evaluated at each sample's state and input
+    /// (computed on request; the run does not store them).
     #[getter]
     fn derivatives<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(
-            py,
-            "trajectory derivatives",
-            &self.inner.derivatives,
-            self.inner.n_states,
-        )
+        let n = self.inner.n_states;
+        crate::limits::reserve("trajectory derivatives", (self.samples * n) as f64, 8)
+            .map_err(to_pyerr)?;
+        let d = self.with_rows(py, |states, inputs| {
+            crate::integrate::trajectory::derivatives_of(
+                &self.model,
+                self.inner.dynamics,
+                states,
+                inputs,
+            )
+        })?;
+        Ok(PyArray1::from_vec(py, d)
+            .reshape([self.samples, n])?
+            .into_any())
     }
-    /// u = [z_gA, z_gB, z_gC, z_gD, M_x] at the samples (m, N m).
+    /// u = [z_gA, z_gB, z_gC, z_gD, M_x] at the samples (m, N m), read-only.
     #[getter]
-    fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(py, "trajectory inputs", &self.inner.inputs, N_INPUTS)
+    fn inputs<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.inputs.bind(py).clone()
     }
-    /// Derivative of the input interpolant at the samples (m/s, N m/s).
+    /// Derivative of the input interpolant at the samples (m/s, N m/s), read-only.
     #[getter]
-    fn input_rates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        rows(
-            py,
-            "trajectory input rates",
-            &self.inner.input_rates,
-            N_INPUTS,
-        )
+    fn input_rates<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        self.input_rates.bind(py).clone()
+    }
+    /// The equations integrated: "nonlinear" or "linear".
+    #[getter]
+    fn dynamics(&self) -> &'static str {
+        self.inner.dynamics.name()
     }
     #[getter]
     fn state_names(&self) -> Vec<String> {
@@ -473,9 +512,17 @@ impl PyTrajectory {
     }
     /// Every derived channel by name (SI; see `kds.simulation`), one array over the samples.
     fn channels<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let count = self.channel_names().len() as f64 * self.inner.t.len() as f64;
+        let count = self.channel_names().len() as f64 * self.samples as f64;
         crate::limits::reserve("trajectory channels", count, 8).map_err(to_pyerr)?;
-        let ch = self.inner.channels(&self.model);
+        let ch = self.with_rows(py, |states, inputs| {
+            crate::integrate::trajectory::channels_of(
+                &self.model,
+                self.inner.dynamics,
+                states,
+                inputs,
+                self.inner.energy.as_ref(),
+            )
+        })?;
         let d = PyDict::new(py);
         for (name, column) in ch.names.into_iter().zip(ch.columns) {
             d.set_item(name, PyArray1::from_vec(py, column))?;
@@ -483,15 +530,16 @@ impl PyTrajectory {
         Ok(d)
     }
     fn __len__(&self) -> usize {
-        self.inner.t.len()
+        self.samples
     }
-    fn __repr__(&self) -> String {
-        format!(
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let t = self.t.bind(py).readonly();
+        Ok(format!(
             "Trajectory({}, {} samples to {} s)",
             self.model.suspension.name(),
-            self.inner.t.len(),
-            self.inner.t.last().copied().unwrap_or(0.0)
-        )
+            self.samples,
+            t.as_slice()?.last().copied().unwrap_or(0.0)
+        ))
     }
     fn __reduce__<'py>(
         slf: &Bound<'py, Self>,
@@ -519,14 +567,14 @@ impl PyTrajectory {
         let args = (
             model,
             this.t(py),
-            this.states(py)?,
-            this.derivatives(py)?,
-            this.inputs(py)?,
-            this.input_rates(py)?,
+            this.states(py),
+            this.inputs(py),
+            this.input_rates(py),
             energy,
             this.warnings(),
             stats,
             this.stability(),
+            this.dynamics(),
         )
             .into_pyobject(py)?;
         Ok((slf.get_type().into_any(), args))
@@ -565,10 +613,7 @@ fn simulate_one(
     let opts = options.with_end(options.t_end.unwrap_or_else(|| signal.end()));
     let inner = &model.inner;
     let inner = interruptible(py, || simulate(inner, &signal, &opts))?;
-    Ok(PyTrajectory {
-        model: model.inner.clone(),
-        inner,
-    })
+    PyTrajectory::wrap(py, model.inner.clone(), inner)
 }
 
 /// One batch job as Python passes it: (model, times, values (n × 5), t_end).
@@ -599,7 +644,7 @@ fn simulate_batch<'py>(
     let out = PyList::empty(py);
     for (i, (r, (model, _, _))) in results.into_iter().zip(owned).enumerate() {
         match r {
-            Ok(inner) => out.append(PyTrajectory { model, inner })?,
+            Ok(inner) => out.append(PyTrajectory::wrap(py, model, inner)?)?,
             Err(e) => out.append((i, to_pyerr(e).into_value(py)))?,
         }
     }
