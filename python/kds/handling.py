@@ -55,9 +55,9 @@ from scipy.linalg import matrix_balance, schur
 
 from kds import _core
 from kds import _validation as check
-from kds._typing import VehicleLike
 from kds.errors import InvalidInputError
 from kds.scenarios import G
+from kds.vehicle import Vehicle
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -88,7 +88,7 @@ WHEELS = ("A", "B", "C", "D")
 _WARP_SIGNS = np.array([1.0, -1.0, -1.0, 1.0])
 
 
-def quasi_static(vehicle: VehicleLike, u: npt.ArrayLike) -> _F64:
+def quasi_static(vehicle: Vehicle, u: npt.ArrayLike) -> _F64:
     """The quasi-static deviation ``Δx`` of the state from equilibrium under a constant input.
 
     Parameters
@@ -129,7 +129,7 @@ def quasi_static(vehicle: VehicleLike, u: npt.ArrayLike) -> _F64:
     return deviation
 
 
-def _channels(vehicle: VehicleLike, u: _F64) -> dict[str, float]:
+def _channels(vehicle: Vehicle, u: _F64) -> dict[str, float]:
     """The core's channels at the quasi-static state under ``u`` (a one-sample trajectory)."""
     n = vehicle.n_states
     x = (vehicle.equilibrium() + quasi_static(vehicle, u)).reshape(1, n)
@@ -192,7 +192,7 @@ class Handling:
 
 
 def handling(
-    vehicle: VehicleLike,
+    vehicle: Vehicle,
     lateral_g: float = DEFAULT_LATERAL_G,
     warp_m: float = DEFAULT_WARP_M,
 ) -> Handling:

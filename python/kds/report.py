@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
+from kds._progress import bar as progress_bar
 
 __all__ = ["Figure", "Table", "Section", "Report", "run_report"]
 
@@ -138,7 +138,7 @@ def _build(
     (out / "figures").mkdir()
     (out / "tables").mkdir()
     sections: list[Section] = []
-    bar = tqdm(builders, desc="kds reproduce", unit="section", disable=not progress)
+    bar = progress_bar(builders, progress=progress, desc="kds reproduce", unit="section")
     for build in bar:
         bar.set_postfix_str(getattr(build, "__name__", ""))
         t0 = time.perf_counter()

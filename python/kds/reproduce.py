@@ -10,7 +10,7 @@ import html
 import math
 import warnings
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TypeVar
 
@@ -60,6 +60,8 @@ class Options:
     #: Threads of every parallel computation (None: all cores, or RAYON_NUM_THREADS).
     jobs: int | None = None
     progress: bool = True
+    #: Parameters changed from the preset or the TOML file (``kds reproduce --set``).
+    overrides: dict[str, float] = field(default_factory=dict)
 
     def vehicles(self) -> dict[str, Vehicle]:
         """The vehicles to analyse, by suspension."""
@@ -67,6 +69,8 @@ class Options:
             base = Vehicle.from_toml(self.toml)
         else:
             base = Vehicle.paper()
+        if self.overrides:
+            base = base.replace(**self.overrides)
         out = {}
         for name in self.suspensions:
             out[name] = base if name == base.suspension else base.replace(suspension=name)

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, cast
@@ -49,6 +50,7 @@ from scipy.special import stdtrit  # scipy.stats: far more
 
 from kds import _core, road
 from kds import _validation as check
+from kds._progress import bar, check_progress
 from kds._typing import VehicleLike
 from kds.errors import InvalidInputError
 from kds.road import Coherence, RoadSpectrum
@@ -296,6 +298,7 @@ def rms_acceleration(
     coherence: Coherence = None,
     confidence: float = 0.95,
     threads: int | None = None,
+    progress: bool = True,
 ) -> RideResult:
     """RMS vertical acceleration (m/s²) of the body on an ISO 8608 road at constant speed.
 
@@ -331,6 +334,9 @@ def rms_acceleration(
     threads : int, optional
         Monte Carlo: threads of the pool the seeds run in (None: ``RAYON_NUM_THREADS`` or all
         cores). The results do not depend on it.
+    progress : bool
+        Monte Carlo: a tqdm bar over the seeds on a terminal (never when False or when
+        standard error is not a terminal). The results do not depend on it.
 
     Returns
     -------
@@ -346,6 +352,7 @@ def rms_acceleration(
     w = _weighting_name(weighting)
     p = _point(point)
     kind = check.choice("method", method, _METHODS)
+    show = check_progress(progress)
     speed = float(speed_kmh)
     level = check.finite("confidence", confidence)
     if not 0 < level < 1:
@@ -354,7 +361,7 @@ def rms_acceleration(
         value = _core.ride_spectral_rms(vehicle.core, r, weighting=w, point=p)
         return RideResult(value, value, value, np.empty(0), 0, "spectral", w, speed, level)
     seed_list = _seed_list(seeds)
-    per_seed = _monte_carlo(vehicle, r, w, p, seed_list, duration, dt, warmup, threads)
+    per_seed = _monte_carlo(vehicle, r, w, p, seed_list, duration, dt, warmup, threads, show)
     n = len(per_seed)
     value, se = _ensemble_rms(per_seed)
     half = float(stdtrit(n - 1, 0.5 + level / 2) * se)
@@ -371,17 +378,28 @@ def _monte_carlo(
     dt: float,
     warmup: float,
     threads: int | None,
+    progress: bool = False,
 ) -> _F64:
     options = _options(dt, duration, warmup)
-    return _core.ride_monte_carlo(
-        vehicle.core,
-        spectrum,
-        seeds,
-        options,
-        weighting=weighting,
-        point=point,
-        threads=check.threads(threads),
-    )
+    pool = check.threads(threads)
+
+    def run(chunk: list[int]) -> _F64:
+        return _core.ride_monte_carlo(
+            vehicle.core, spectrum, chunk, options, weighting=weighting, point=point, threads=pool
+        )
+
+    seeds_bar = bar(total=len(seeds), progress=progress, desc="Monte-Carlo ride", unit="seed")
+    if seeds_bar.disable:
+        return run(seeds)
+    # A seed's value depends on that seed alone, so the seeds may run in chunks for the bar;
+    # a chunk keeps every thread busy and there are about 50 of them.
+    width = max(4 * (pool or os.cpu_count() or 1), math.ceil(len(seeds) / 50))
+    parts = []
+    with seeds_bar:
+        for start in range(0, len(seeds), width):
+            parts.append(run(seeds[start : start + width]))
+            seeds_bar.update(len(parts[-1]))
+    return np.concatenate(parts)
 
 
 def per_seed_rms(
@@ -494,7 +512,7 @@ def rms_vs_speed(
     seeds: int | Sequence[int] = 32,
     duration: float = DEFAULT_DURATION,
     point: tuple[float, float] | None = None,
-    progress: bool = False,
+    progress: bool = True,
     threads: int | None = None,
     **options: Any,
 ) -> pd.DataFrame:
@@ -514,7 +532,8 @@ def rms_vs_speed(
     seeds, duration, point, **options
         As :func:`rms_acceleration`.
     progress : bool
-        Show a tqdm bar.
+        A tqdm bar over the rows on a terminal (never when False or when standard error is
+        not a terminal).
     threads : int, optional
         Threads of each Monte-Carlo call (see :func:`rms_acceleration`).
 
@@ -529,9 +548,9 @@ def rms_vs_speed(
     fleet = _fleet(vehicles)
     classes = _road_classes(road_classes)
     speeds = _speeds(speeds_kmh)
-    for flag, value in (("monte_carlo", monte_carlo), ("progress", progress)):
-        if not isinstance(value, (bool, np.bool_)):
-            raise InvalidInputError.of(flag, f"must be True or False, got {value!r}")
+    if not isinstance(monte_carlo, (bool, np.bool_)):
+        raise InvalidInputError.of("monte_carlo", f"must be True or False, got {monte_carlo!r}")
+    check_progress(progress)
     if monte_carlo:  # before any row is computed
         seeds = _seed_list(seeds)
         check.positive("duration", duration, "s")
@@ -541,16 +560,12 @@ def rms_vs_speed(
         raise InvalidInputError.of(
             unknown[0], f"is not an option of rms_vs_speed; the options are {listed}"
         )
-    jobs: Iterable[tuple[VehicleLike, str, float]] = [
-        (veh, c, s) for veh in fleet for c in classes for s in speeds
-    ]
-    if progress:
-        from tqdm import tqdm
-
-        jobs = tqdm(jobs, desc="ride RMS")
+    jobs = [(veh, c, s) for veh in fleet for c in classes for s in speeds]
+    # Nested in another bar (kds reproduce's sections), this one leaves no line behind.
+    rows_bar = bar(jobs, progress=progress, desc="ride RMS", unit="row", leave=False)
     spectral_options = {k: v for k, v in options.items() if k in ("band", "coherence")}
     rows = []
-    for veh, c, s in jobs:
+    for veh, c, s in rows_bar:
         exact = rms_acceleration(veh, c, s, weighting, "spectral", point=point, **spectral_options)
         row: dict[str, Any] = {
             "suspension": veh.suspension,
@@ -564,7 +579,17 @@ def rms_vs_speed(
         }
         if monte_carlo:
             mc = rms_acceleration(
-                veh, c, s, weighting, "time", seeds, duration, point, threads=threads, **options
+                veh,
+                c,
+                s,
+                weighting,
+                "time",
+                seeds,
+                duration,
+                point,
+                threads=threads,
+                progress=False,
+                **options,
             )
             row.update(mc=mc.value, ci_low=mc.ci_low, ci_high=mc.ci_high, n_seeds=mc.n_seeds)
         row["comfort"] = comfort_level(exact.value)

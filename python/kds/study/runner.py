@@ -26,6 +26,7 @@ from typing import Any
 import pandas as pd
 from tqdm import tqdm
 
+from kds._progress import bar as progress_bar
 from kds._validation import integer
 from kds._validation import threads as check_threads
 from kds.errors import InvalidInputError
@@ -109,12 +110,12 @@ def run(
             int(d): {str(k): float(v) for k, v in row.items()}
             for d, row in zip(designs.index, designs.to_dict("records"))
         }
-        bar = tqdm(
+        bar = progress_bar(
             total=study.n_runs,
             initial=done_runs,
             unit="run",
             desc=study.name,
-            disable=not progress,
+            progress=progress,
             smoothing=0.1,
         )
         with bar:
