@@ -4,4 +4,5 @@ import sys
 
 from kds.cli import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not when a tool (Sphinx, pydoc) imports the module
+    sys.exit(main())

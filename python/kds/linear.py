@@ -70,6 +70,6 @@ class LinearModel:
             ) from None
 
     def eigenvalues(self) -> npt.NDArray[np.complex128]:
-        """Eigenvalues of ``A`` (1/s), sorted by |λ|."""
+        """Eigenvalues of ``A`` (1/s), sorted by ``|λ|``."""
         lam: npt.NDArray[np.complex128] = np.linalg.eigvals(self.A).astype(np.complex128)
         return lam[np.argsort(np.abs(lam), kind="stable")]

@@ -109,7 +109,7 @@ def rk4_stability_limit(vehicle: VehicleLike) -> _core.StabilityLimit:
     Returns
     -------
     kds._core.StabilityLimit
-        ``dt_max`` (s), ``fastest_hz`` (|λ|/2π of the limiting mode, Hz), ``eigenvalue``
+        ``dt_max`` (s), ``fastest_hz`` (``|λ|/2π`` of the limiting mode, Hz), ``eigenvalue``
         (complex, 1/s).
     """
     return _core.rk4_limit(vehicle.core)
