@@ -52,7 +52,7 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
         if (
             "default" in text
             or not action.option_strings
-            or action.default in (None, False, argparse.SUPPRESS)
+            or any(action.default is empty for empty in (None, False, argparse.SUPPRESS))
             or isinstance(action, argparse._HelpAction | argparse._VersionAction)
         ):
             return text
