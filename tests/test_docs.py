@@ -38,7 +38,7 @@ MODULES = sorted(
     for _, name, _ in pkgutil.walk_packages(kds.__path__, "kds.")
     if not name.endswith("__main__")  # running it is the CLI itself
 )
-FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE
+FLAGS = doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE  # as pyproject's doctest_optionflags
 #: Commands of console blocks that are not run here (see the module docstring).
 SLOW_COMMANDS = {"reproduce", "study"}
 FENCE = re.compile(r"^```([\w{}-]*)[^\n]*\n(.*?)^```", re.S | re.M)
