@@ -83,7 +83,9 @@ def test_every_option_has_help_with_its_default():
             ):
                 continue
             text = formatter._get_help_string(action)
-            assert action.help, f"{command} {action.option_strings[0]} has no help"
+            assert action.help and action.help != action.dest, (
+                f"{command} {action.option_strings[0]} has no help"
+            )
             if not (isinstance(action, argparse._StoreTrueAction) or action.required):
                 assert "default" in text, f"{command} {action.option_strings[0]}: {text!r}"
 
@@ -237,3 +239,20 @@ def test_spectrum_shows_decays_as_time_constants(capsys):
     out = capsys.readouterr().out
     assert "zero root" in out and "real" in out
     assert "nan" not in out.lower() and "-1.0000" not in out
+
+
+def test_study_run_with_set_is_another_study(tmp_path, capsys):
+    spec = tmp_path / "tiny.toml"
+    spec.write_text(
+        '[study]\nname = "tiny"\n[factors]\nK_h_f = { levels = [15e3, 20e3] }\n'
+        '[[analysis]]\nkind = "modes"\n'
+    )
+    assert main(["study", "run", str(spec), "--out", str(tmp_path / "a"), "--quiet"]) == 0
+    changed = ["study", "run", str(spec), "--out", str(tmp_path / "b"), "--set", "P_0=3e6"]
+    assert main([*changed, "--no-progress"]) == 0
+    from kds import study
+
+    a, b = study.load(tmp_path / "a"), study.load(tmp_path / "b")
+    roll = kds.Vehicle.paper().replace(P_0=3e6, K_h_f=15e3).modes().by_label("roll")[0]
+    assert b["modes.roll.f_hz"].iloc[0] == pytest.approx(roll.frequency_hz, rel=1e-9)
+    assert a["modes.roll.f_hz"].iloc[0] != pytest.approx(roll.frequency_hz, rel=1e-3)

@@ -419,6 +419,7 @@ def _ride_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
             seeds=seeds,
             duration=10.0,
             threads=options.jobs,
+            progress=options.progress,
         )
         deviation = float(np.max(np.abs(df["mc"] / df["spectral"] - 1.0)))
         half_width = float(np.median((df["ci_high"] - df["ci_low"]) / (2.0 * df["spectral"])))

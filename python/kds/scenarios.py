@@ -306,7 +306,19 @@ def warp(
     sample_dt: float = INPUT_DT,
 ) -> Scenario:
     """Road warp (the paper's eq. 27): z_gi = A_i sin(2π f t) with
-    A_A = −A_B = −A_C = A_D = amplitude (m), f in Hz."""
+    A_A = −A_B = −A_C = A_D = amplitude (m), f in Hz.
+
+    Parameters
+    ----------
+    amplitude : float
+        A (m), the road height at the raised wheels A and D.
+    frequency : float
+        f (Hz).
+    duration : float
+        Default simulated time (s).
+    sample_dt : float
+        Spacing (s) of the samples the inputs are interpolated between.
+    """
     _check_finite(amplitude=amplitude)
     _check_positive(frequency=frequency, duration=duration, sample_dt=sample_dt)
     _check_resolved("frequency", 1 / frequency, sample_dt, f"a period of {frequency:g} Hz")

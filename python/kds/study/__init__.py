@@ -2,9 +2,14 @@
 cores or a Dask cluster, stored so that no finished run is lost and a crashed study resumes.
 
 >>> from kds import study
->>> s = study.Study.from_toml("precharge.toml")            # doctest: +SKIP
->>> df = s.run(store="precharge")                           # doctest: +SKIP
->>> study.load("precharge").groupby("P_0")["fishhook.peak_roll_deg"].mean()  # doctest: +SKIP
+>>> s = study.Study.from_dict({
+...     "study": {"name": "precharge", "seed": 1},
+...     "factors": {"P_0": {"levels": [30e5, 40e5]}},
+...     "analysis": [{"kind": "modes"}],
+... })                                              # or study.Study.from_toml("precharge.toml")
+>>> df = s.run(store="precharge", progress=False)
+>>> study.load("precharge").groupby("P_0")["modes.roll.f_hz"].mean().round(3).tolist()
+[1.549, 1.643]
 
 The spec (:mod:`kds.study.spec`), what each analysis computes (:data:`METRICS`), the store
 (:mod:`kds.study.store`) and the executors (:mod:`kds.study.runner`) each have their module.
