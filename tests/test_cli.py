@@ -256,3 +256,13 @@ def test_study_run_with_set_is_another_study(tmp_path, capsys):
     roll = kds.Vehicle.paper().replace(P_0=3e6, K_h_f=15e3).modes().by_label("roll")[0]
     assert b["modes.roll.f_hz"].iloc[0] == pytest.approx(roll.frequency_hz, rel=1e-9)
     assert a["modes.roll.f_hz"].iloc[0] != pytest.approx(roll.frequency_hz, rel=1e-3)
+
+
+def test_ride_tyre_load_column_is_the_worst_wheel(capsys):
+    argv = ["ride", "--suspension", "kds", "--road-class", "C", "--speed", "90", "--tyre-load"]
+    assert main([*argv, "--seeds", "2", "--duration", "2", "--format", "csv"]) == 0
+    rows = capsys.readouterr().out.splitlines()
+    column = rows[0].split(",").index("tyre_load_rms")
+    shown = float(rows[1].split(",")[column])
+    rms = handling.tyre_load_rms(kds.Vehicle.paper(), "C", 90.0, seeds=2, duration=2.0)
+    assert shown == pytest.approx(max(rms.values()), rel=1e-12)

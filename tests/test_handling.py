@@ -120,3 +120,31 @@ def test_no_roll_moment_no_roll_gradient():
 def test_quasi_static_wants_five_inputs():
     with pytest.raises(InvalidInputError, match="5 inputs"):
         handling.quasi_static(VKDS, [0.0, 0.0, 1.0])
+
+
+# ---- road holding on a random road -----------------------------------------------------------
+
+
+def test_the_random_road_runs_agree_with_the_exact_spectral_ride_value():
+    # The same roads, integrator and channels, read for the body acceleration, against the
+    # core's independent spectral integral (Monte-Carlo error of 4 seeds x 10 s: about 2 %).
+    (value,) = handling._random_road_rms(
+        VKDS, "C", 90.0, ["bounce_acc"], 4, 10.0, 2e-3, 2.0, progress=False
+    )
+    exact = kds.ride.rms_acceleration(VKDS, "C", 90.0).value
+    assert value == pytest.approx(exact, rel=0.05)
+
+
+def test_tyre_load_rms_scales_with_the_road_amplitude():
+    # Class D has 4 times the PSD of C; the same seed is the same road scaled by 2, and the
+    # model is linear.
+    c = handling.tyre_load_rms(VKDS, "C", 90.0, seeds=2, duration=3.0, progress=False)
+    d = handling.tyre_load_rms(VKDS, "D", 90.0, seeds=2, duration=3.0, progress=False)
+    for wheel in handling.WHEELS:
+        assert d[wheel] == pytest.approx(2 * c[wheel], rel=1e-9)
+        assert 0 < c[wheel] < 1
+
+
+def test_tyre_load_rms_refuses_bad_seeds():
+    with pytest.raises(InvalidInputError, match="seeds"):
+        handling.tyre_load_rms(VKDS, "C", 90.0, seeds=0)

@@ -401,7 +401,21 @@ def _ride_heading(args: argparse.Namespace, weighting: str | None) -> str:
     method = "exact spectral value"
     if args.seeds > 0:
         method += f", and Monte Carlo over {args.seeds} seeds x {args.duration:g} s (95 % CI)"
-    return f"RMS vertical acceleration of the body at its CG (m/s^2), {measure}; {method}"
+    text = f"RMS vertical acceleration of the body at its CG (m/s^2), {measure}; {method}"
+    if args.tyre_load:
+        seeds, duration = _tyre_load_runs(args)
+        text += (
+            f"; tyre_load_rms: the RMS dynamic tyre load ratio of the worst wheel (dynamic over "
+            f"static load), Monte Carlo over {seeds} roads x {duration:g} s"
+        )
+    return text
+
+
+def _tyre_load_runs(args: argparse.Namespace) -> tuple[int, float]:
+    """Roads and record (s) of --tyre-load: --seeds and --duration, or kds.handling's."""
+    if args.seeds > 0:
+        return args.seeds, args.duration
+    return handling.DEFAULT_TYRE_LOAD_SEEDS, handling.DEFAULT_TYRE_LOAD_DURATION
 
 
 def _ride(args: argparse.Namespace) -> int:
@@ -409,8 +423,9 @@ def _ride(args: argparse.Namespace) -> int:
         _check_writable("--plot", Path(args.plot))
         _check_figure_format(Path(args.plot))
     weighting = None if args.weighting == "none" else args.weighting
+    vehicles = _vehicles(args)
     df = ride.rms_vs_speed(
-        _vehicles(args),
+        vehicles,
         args.road_class,
         args.speed,
         weighting,
@@ -419,6 +434,24 @@ def _ride(args: argparse.Namespace) -> int:
         duration=args.duration,
         progress=not args.no_progress,
     )
+    if args.tyre_load:
+        seeds, duration = _tyre_load_runs(args)
+        by_suspension = {v.suspension: v for v in vehicles}
+        df["tyre_load_rms"] = [
+            max(
+                handling.tyre_load_rms(
+                    by_suspension[str(suspension)],
+                    str(road_class),
+                    float(speed),
+                    seeds,
+                    duration,
+                    progress=not args.no_progress,
+                ).values()
+            )
+            for suspension, road_class, speed in zip(
+                df["suspension"], df["road_class"], df["speed_kmh"]
+            )
+        ]
     shown = df.dropna(axis=1, how="all")  # no Monte Carlo: no mc / ci columns of NaN
     if args.seeds == 0:
         shown = shown.drop(columns="n_seeds")
@@ -474,6 +507,13 @@ def _add_ride(sub: Any) -> None:
     )
     parser.add_argument(
         "--duration", type=_positive, default=10.0, help="Monte-Carlo record per seed (s)"
+    )
+    parser.add_argument(
+        "--tyre-load",
+        action="store_true",
+        help="add the RMS dynamic tyre load ratio of the worst wheel (Monte Carlo over "
+        f"--seeds roads of --duration s; {handling.DEFAULT_TYRE_LOAD_SEEDS} roads of "
+        f"{handling.DEFAULT_TYRE_LOAD_DURATION:g} s when --seeds is 0; a few s a row)",
     )
     parser.add_argument("--format", choices=("table", "csv"), default="table", help="output")
     parser.add_argument("--plot", metavar="FILE", help="write the figure to FILE (default: none)")

@@ -34,6 +34,13 @@ Definitions (SI; angles in rad unless the name says deg):
 - tyre load ratio: the dynamic tyre force over the static wheel load (the
   ``tyre_load_ratio_*`` channels; −1 is a wheel about to lift).
 
+On a random road the same ratio fluctuates; :func:`tyre_load_rms` is its RMS per wheel (the
+road-holding measure), by Monte Carlo: ISO 8608 roads synthesized per seed
+(:func:`kds.road.wheel_inputs`) drive the linear model, stepped exactly
+(``method="exact"``: a first-order hold of the sampled road is exact), and the core's
+``tyre_load_ratio_*`` channels are averaged after a warm-up. (The core's ride integrals give
+the body acceleration only; this composes its road synthesis, integrator and channels.)
+
 >>> import kds
 >>> from kds import handling
 >>> h = handling.handling(kds.Vehicle.paper())
@@ -41,6 +48,9 @@ Definitions (SI; angles in rad unless the name says deg):
 7.14
 >>> h.roll_stiffness > handling.handling(kds.Vehicle.paper("conventional")).roll_stiffness
 True
+>>> rms = handling.tyre_load_rms(kds.Vehicle.paper(), "C", 90.0, seeds=2, duration=4.0)
+>>> sorted(rms), bool(0.2 < rms["A"] < 0.6)
+(['A', 'B', 'C', 'D'], True)
 """
 
 from __future__ import annotations
@@ -53,9 +63,12 @@ import numpy as np
 import numpy.typing as npt
 from scipy.linalg import matrix_balance, schur
 
-from kds import _core
+from kds import _core, road, scenarios
 from kds import _validation as check
+from kds._progress import bar
 from kds.errors import InvalidInputError
+from kds.ride import DEFAULT_DT, DEFAULT_WARMUP
+from kds.road import RoadSpectrum
 from kds.scenarios import G
 from kds.vehicle import Vehicle
 
@@ -71,6 +84,7 @@ __all__ = [
     "handling",
     "handling_table",
     "quasi_static",
+    "tyre_load_rms",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -84,6 +98,13 @@ DEFAULT_LATERAL_G = 0.5
 DEFAULT_WARP_M = 0.03
 #: The wheel stations: A front left, B front right, C rear left, D rear right.
 WHEELS = ("A", "B", "C", "D")
+#: Default seeds and record (s) of :func:`tyre_load_rms`: a 95 % interval of about ±1.3 % (a
+#: front wheel, class C, 90 km/h; measured over 16 seeds).
+DEFAULT_TYRE_LOAD_SEEDS = 8
+DEFAULT_TYRE_LOAD_DURATION = 20.0
+#: Cosines per track of its roads: 8 times fewer than the default, as fast to synthesize as
+#: the run is to step, and still resolving the band 1000-fold.
+TYRE_LOAD_COMPONENTS = 2048
 #: Signs of the paper's road warp at A, B, C, D (as :func:`kds.scenarios.warp`).
 _WARP_SIGNS = np.array([1.0, -1.0, -1.0, 1.0])
 
@@ -261,3 +282,91 @@ def handling_table(figures: list[Handling]) -> pd.DataFrame:
             column[f"tyre load ratio {i}, {1e3 * h.warp_m:g} mm warp"] = h.tyre_load_ratio_warp[i]
         rows[h.suspension] = column
     return pd.DataFrame(rows)
+
+
+def tyre_load_rms(
+    vehicle: Vehicle,
+    road_class: str | RoadSpectrum,
+    speed_kmh: float,
+    seeds: int = DEFAULT_TYRE_LOAD_SEEDS,
+    duration: float = DEFAULT_TYRE_LOAD_DURATION,
+    *,
+    dt: float = DEFAULT_DT,
+    warmup: float = DEFAULT_WARMUP,
+    progress: bool = True,
+) -> dict[str, float]:
+    """RMS dynamic tyre load ratio of each wheel on an ISO 8608 road at constant speed.
+
+    Monte Carlo over road seeds 0..seeds−1 (see :mod:`kds.handling`): the RMS over all seeds'
+    records of the dynamic tyre force over the static wheel load.
+
+    Parameters
+    ----------
+    vehicle : kds.Vehicle
+    road_class : str or RoadSpectrum
+        "A".."H" or the paper's names.
+    speed_kmh : float
+        km/h.
+    seeds : int
+        Roads (>= 1).
+    duration : float
+        Recorded time per road (s), after ``warmup``.
+    dt : float
+        Step and road sample spacing (s).
+    warmup : float
+        Discarded start (s): each run starts at equilibrium.
+    progress : bool
+        A tqdm bar over the seeds on a terminal.
+
+    Returns
+    -------
+    dict
+        Wheel (A, B, C, D) to RMS ratio (dimensionless; a ratio near 1/3 or more means the
+        wheel often loses a third of its load).
+    """
+    channels = [f"tyre_load_ratio_{w}" for w in WHEELS]
+    values = _random_road_rms(
+        vehicle, road_class, speed_kmh, channels, seeds, duration, dt, warmup, progress
+    )
+    return dict(zip(WHEELS, values))
+
+
+def _random_road_rms(
+    vehicle: Vehicle,
+    road_class: str | RoadSpectrum,
+    speed_kmh: float,
+    channels: list[str],
+    seeds: int,
+    duration: float,
+    dt: float,
+    warmup: float,
+    progress: bool,
+) -> list[float]:
+    """The RMS of each channel over the records of ``seeds`` synthesized roads."""
+    count = check.integer("seeds", seeds, 1, 10_000)
+    record = check.positive("duration", duration, "s")
+    settle = check.nonnegative("warmup", warmup, "s")
+    step = check.positive("dt", dt, "s")
+    squares = np.zeros(len(channels))
+    samples = 0
+    for seed in bar(range(count), progress=progress, desc="random road", unit="road", leave=False):
+        wheels = road.wheel_inputs(
+            vehicle,
+            road_class,
+            speed_kmh,
+            settle + record,
+            step,
+            seed,
+            n_components=TYRE_LOAD_COMPONENTS,
+        )
+        run = vehicle.simulate(
+            scenarios.from_series(wheels.t, road=wheels.z),
+            method="exact",
+            dynamics="linear",
+            dt=step,
+        )
+        kept = run.t >= settle - 1e-9
+        values = np.stack([run[name][kept] for name in channels])
+        squares += np.sum(values**2, axis=1)
+        samples += values.shape[1]
+    return [float(np.sqrt(total / samples)) for total in squares]
