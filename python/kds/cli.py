@@ -56,12 +56,8 @@ class _Formatter(argparse.RawDescriptionHelpFormatter):
             or isinstance(action, argparse._HelpAction | argparse._VersionAction)
         ):
             return text
-        default = action.default
-        shown = (
-            " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in default)
-            if (isinstance(default, list))
-            else (f"{default:g}" if isinstance(default, float) else str(default))
-        )
+        values = action.default if isinstance(action.default, list) else [action.default]
+        shown = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in values)
         return f"{text} (default: {shown})"
 
 
@@ -380,6 +376,7 @@ def _add_modes(sub: Any) -> None:
     modes.add_argument("--format", choices=("table", "csv", "json"), default="table", help="output")
     modes.add_argument(
         "--band",
+        "--band-hz",  # its former name
         type=_nonnegative,
         nargs="+",
         default=list(modal.BAND_HZ),
