@@ -8,7 +8,8 @@
   the expected output is a ``kds: error``) and each expected output line found in what it
   printed. Not run there: ``pip`` and ``python -m sphinx`` lines (CI runs them itself) and the
   ``kds reproduce`` and ``kds study`` commands, whose full runs take minutes;
-  ``tests/test_reproduce.py`` and ``tests/test_study.py`` run them on small inputs.
+  ``tests/test_reproduce.py`` and ``tests/test_study.py`` run them on small inputs. ``toml``
+  blocks must parse, and a study spec among them must validate.
 """
 
 from __future__ import annotations
@@ -20,11 +21,13 @@ import io
 import pkgutil
 import re
 import shlex
+import tomllib
 from pathlib import Path
 
 import pytest
 
 import kds
+from kds import study
 from kds.cli import main
 
 DOCS = Path(__file__).resolve().parent.parent / "docs"
@@ -105,6 +108,10 @@ def test_page_examples_run(page, tmp_path, monkeypatch):
             exec(compile(block, where, "exec"), namespace)
         elif kind == "console":
             _run_console(block, where)
+        elif kind == "toml":  # a file's content: valid TOML, and a valid study spec if it is one
+            document = tomllib.loads(block)
+            if "study" in document:
+                study.Study.from_dict(document)
 
 
 def test_the_model_specification_is_installed_with_the_package():
