@@ -98,9 +98,10 @@ DEFAULT_LATERAL_G = 0.5
 DEFAULT_WARP_M = 0.03
 #: The wheel stations: A front left, B front right, C rear left, D rear right.
 WHEELS = ("A", "B", "C", "D")
-#: Default seeds and record (s) of :func:`tyre_load_rms`: a 95 % interval of about ±1.3 % (a
-#: front wheel, class C, 90 km/h; measured over 16 seeds).
+#: Default roads of :func:`tyre_load_rms`: with the default record, a 95 % interval of about
+#: ±1.3 % (a front wheel, class C, 90 km/h; measured over 16 seeds).
 DEFAULT_TYRE_LOAD_SEEDS = 8
+#: Default record per road of :func:`tyre_load_rms` (s), after the warm-up.
 DEFAULT_TYRE_LOAD_DURATION = 20.0
 #: Cosines per track of its roads: 8 times fewer than the default, as fast to synthesize as
 #: the run is to step, and still resolving the band 1000-fold.
