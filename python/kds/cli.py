@@ -427,6 +427,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--csv", help="write every channel to this CSV file")
     sim.set_defaults(run=_simulate)
     _add_study(sub)
+    _add_identify(sub)
+    _add_optimize(sub)
     return parser
 
 
@@ -441,6 +443,81 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("kds: interrupted", file=sys.stderr)
         return 130
+
+
+
+# ---- identification and design (issue 13) -------------------------------------------------
+def _identify(args: argparse.Namespace) -> int:
+    from kds.identify import fit_modes
+
+    if args.out:
+        _check_folder("--out", Path(args.out))
+    (vehicle,) = _vehicles(args)
+    fit = fit_modes(
+        vehicle, args.targets, args.free, starts=args.starts, workers=args.workers, seed=args.seed
+    )
+    print(fit.summary())
+    if args.out:
+        paths = fit.save(args.out)
+        print(f"wrote {', '.join(p.name for p in paths)} in {args.out}")
+    return 0
+
+
+def _optimize(args: argparse.Namespace) -> int:
+    from kds.design import optimize_toml
+
+    _check_folder("--out", Path(args.out))
+    result = optimize_toml(
+        args.spec,
+        store=Path(args.out) / "runs",
+        workers=args.workers,
+        threads=args.threads,
+        progress=not args.quiet,
+    )
+    paths = result.save(args.out)
+    print(
+        f"{len(result.evaluations)} designs evaluated in {result.seconds:.1f} s; Pareto set of "
+        f"{len(result.pareto)}; preset {'dominated' if result.preset['dominated'] else 'not dominated'}"
+    )
+    print(f"wrote {', '.join(p.name for p in paths)} in {args.out} (evaluations in runs/)")
+    return 0
+
+
+def _add_identify(sub: Any) -> None:
+    ident = sub.add_parser(
+        "identify", help="fit free parameters to measured modes (f, zeta, optional shapes)"
+    )
+    ident.add_argument(
+        "targets",
+        help="CSV: label (or mode), f_hz, zeta [, weight, z_s .. z_D complex shapes]; rows of "
+        "another suspension (column 'suspension') are skipped",
+    )
+    ident.add_argument("--free", nargs="+", required=True, metavar="NAME", help="parameters to fit")
+    ident.add_argument("--suspension", choices=SUSPENSIONS, default="kds")
+    ident.add_argument("--toml", help="vehicle file to start from (default: the paper preset)")
+    ident.add_argument("--starts", type=_count(1), default=16, help="starts (default 16)")
+    ident.add_argument(
+        "--workers", type=_count(1), help="processes for the starts (default: one per core)"
+    )
+    ident.add_argument("--seed", type=_count(0), default=0, help="Latin hypercube seed (default 0)")
+    ident.add_argument("--out", help="folder for vehicle.toml and the tables (CSV)")
+    ident.set_defaults(run=_identify)
+
+
+def _add_optimize(sub: Any) -> None:
+    opt = sub.add_parser(
+        "optimize", help="multi-objective design search (NSGA-II) declared in a TOML file"
+    )
+    opt.add_argument("spec", help="a study spec with bounded factors and an [optimize] table")
+    opt.add_argument(
+        "--out", required=True, help="folder of the results (its runs/ is resumed if it exists)"
+    )
+    opt.add_argument(
+        "--workers", type=_count(1), help="local worker threads (default: one per core)"
+    )
+    opt.add_argument("--threads", type=_count(1), help="rayon threads per task (default 1)")
+    opt.add_argument("--quiet", action="store_true", help="no progress bars")
+    opt.set_defaults(run=_optimize)
 
 
 if __name__ == "__main__":

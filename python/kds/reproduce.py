@@ -19,6 +19,7 @@ import numpy.typing as npt
 import pandas as pd
 
 from kds import modal, ride, road, scenarios
+from kds.identify.report import paper_section
 from kds.parameters import PARAMETERS
 from kds.plots import modal as modal_plots
 from kds.plots import ride as ride_plots
@@ -476,6 +477,8 @@ def reproduce(options: Options) -> Report:
         _named("warp_bump", lambda: _warp_bump_section(vehicles, options)),
         _named("road", lambda: _road_psd_section(vehicles, options)),
         _named("ride", lambda: _ride_section(vehicles, options)),
+        # Identification against Table 1 (issue 13): about the paper's presets only.
+        *([_named("paper_fit", lambda: paper_section(options.quick))] if not options.toml else []),
     ]
     with warnings.catch_warnings():
         # Simulation warnings (an accumulator below its precharge) are quoted in the captions.

@@ -10,6 +10,7 @@ True
 
 from kds.design.goals import Constraint, Objective, parse_constraint, parse_objective
 from kds.design.optimize import ALGORITHMS, DesignResult, non_dominated, optimize
+from kds.design.spec import optimize_toml
 
 __all__ = [
     "ALGORITHMS",
@@ -18,6 +19,7 @@ __all__ = [
     "Objective",
     "non_dominated",
     "optimize",
+    "optimize_toml",
     "parse_constraint",
     "parse_objective",
 ]

@@ -28,7 +28,7 @@ from scipy.stats import qmc
 
 from kds._validation import integer, positive
 from kds.errors import InvalidInputError, KdsError
-from kds.identify.targets import Targets, mac, pair_modes
+from kds.identify.targets import Targets, follow_modes, mac, pair_modes
 from kds.parameters import PARAMETERS
 from kds.vehicle import Vehicle
 
@@ -41,8 +41,8 @@ _F64 = npt.NDArray[np.float64]
 DEFAULT_WEIGHTS: dict[str, float] = {"f": 100.0, "zeta": 100.0, "mac": 20.0}
 #: A singular value of the scaled Jacobian below this fraction of the largest marks a
 #: parameter combination the data cannot determine (finite differences of the modes are
-#: accurate to about 1e-8, so a structural zero comes out near there, far below this).
-NULL_TOLERANCE = 1e-5
+#: accurate to about 1e-8, so a structural zero comes out below 1e-7 of the largest).
+NULL_TOLERANCE = 1e-6
 #: Default bounds of a free parameter without its own: this factor either side of its start
 #: value, clipped to the catalogue's plausible range.
 DEFAULT_BOUND_FACTOR = 10.0
@@ -69,20 +69,29 @@ class _Problem:
     def vehicle_at(self, x: _F64) -> Vehicle:
         return self.vehicle.replace(**{n: float(math.exp(v)) for n, v in zip(self.free, x)})
 
-    def evaluate(self, vehicle: Vehicle, strict: bool = False) -> tuple[_F64, list[dict[str, Any]]]:
-        """Residuals and the paired model modes (f, ζ, MAC, label) of one vehicle."""
+    def evaluate(
+        self, vehicle: Vehicle, strict: bool = False, follow: Sequence[complex] | None = None
+    ) -> tuple[_F64, list[dict[str, Any]]]:
+        """Residuals and the paired model modes (f, ζ, MAC, label, eigenvalue) of one vehicle.
+        ``follow``: pair each target with the mode nearest this eigenvalue (an assignment),
+        so that a finite difference follows the same modes even where a label changes."""
         modes = list(vehicle.modes("eig"))
-        chosen = pair_modes(self.targets, modes, strict=strict)
-        w_f, w_z, w_mac = self.weights
+        if follow is None:
+            chosen = pair_modes(self.targets, modes, strict=strict)
+        else:
+            chosen = follow_modes(follow, modes)
         res: list[float] = []
+        per_mode = self.targets.mode_weights()
         paired = []
         for t, i in enumerate(chosen):
             m = modes[i]
+            w_f, w_z, w_mac = (w * per_mode[t] for w in self.weights)
             row: dict[str, Any] = {
                 "label": m.label,
                 "f_hz": m.frequency_hz,
                 "zeta": m.damping_ratio,
                 "mac": math.nan,
+                "eigenvalue": m.eigenvalue,
             }
             res.append(w_f * (m.frequency_hz / self.targets.f_hz[t] - 1.0))
             res.append(w_z * (m.damping_ratio - self.targets.zeta[t]))
@@ -92,9 +101,9 @@ class _Problem:
             paired.append(row)
         return np.asarray(res), paired
 
-    def residuals(self, x: _F64) -> _F64:
+    def residuals(self, x: _F64, follow: Sequence[complex] | None = None) -> _F64:
         try:
-            return self.evaluate(self.vehicle_at(x))[0]
+            return self.evaluate(self.vehicle_at(x), follow=follow)[0]
         except KdsError:
             return np.full(self.n_residuals, _REFUSED_RESIDUAL)
 
@@ -129,14 +138,17 @@ def _solve(problem: _Problem, x0: _F64) -> _Start:
 
 def _jacobian(problem: _Problem, x: _F64) -> tuple[_F64, int]:
     """Central differences in the log parameters (one-sided at a bound); and the evaluations."""
-    r0 = problem.residuals(x)
+    r0, paired = problem.evaluate(problem.vehicle_at(x))
+    follow = [p["eigenvalue"] for p in paired]
     jac = np.empty((len(r0), len(x)))
     for j in range(len(x)):
         h = _JAC_STEP * max(1.0, abs(x[j]))
         up, down = x.copy(), x.copy()
         up[j] = min(x[j] + h, problem.upper[j])
         down[j] = max(x[j] - h, problem.lower[j])
-        jac[:, j] = (problem.residuals(up) - problem.residuals(down)) / (up[j] - down[j])
+        jac[:, j] = (problem.residuals(up, follow) - problem.residuals(down, follow)) / (
+            up[j] - down[j]
+        )
     return jac, 1 + 2 * len(x)
 
 
@@ -163,6 +175,8 @@ class FitResult:
         The weighted residuals at the optimum.
     cost : float
         Half their sum of squares (as scipy reports it).
+    start_cost : float
+        The same at the start (the vehicle given).
     jacobian : ndarray
         The scaled Jacobian d residual / d log parameter at the optimum.
     singular_values : ndarray
@@ -188,6 +202,7 @@ class FitResult:
     parameters: pd.DataFrame
     residual: _F64
     cost: float
+    start_cost: float
     jacobian: _F64
     singular_values: _F64
     singular_vectors: _F64
@@ -480,6 +495,7 @@ def _result(
         parameters=parameters,
         residual=residual,
         cost=best.cost,
+        start_cost=float(0.5 * np.sum(start_residual**2)),
         jacobian=jac,
         singular_values=singular,
         singular_vectors=vt,

@@ -26,7 +26,7 @@ from kds._core import MODE_LABELS, Mode
 from kds._validation import read_text
 from kds.errors import InvalidInputError
 
-__all__ = ["SHAPE_COORDINATES", "Targets", "read_targets", "mac", "pair_modes"]
+__all__ = ["SHAPE_COORDINATES", "Targets", "read_targets", "mac", "pair_modes", "follow_modes"]
 
 _F64 = npt.NDArray[np.float64]
 _C128 = npt.NDArray[np.complex128]
@@ -55,6 +55,12 @@ class Targets:
     f_hz: _F64
     zeta: _F64
     shapes: _C128 | None = None
+    #: Per-mode weight of its residuals (default 1): how much a mode counts in the fit.
+    weight: _F64 | None = None
+
+    def mode_weights(self) -> _F64:
+        """The per-mode weights (ones when none were given)."""
+        return np.ones(len(self.labels)) if self.weight is None else self.weight
 
     def __len__(self) -> int:
         return len(self.labels)
@@ -62,6 +68,8 @@ class Targets:
     def to_frame(self) -> pd.DataFrame:
         """The targets as a table (shape columns complex)."""
         frame = pd.DataFrame({"label": list(self.labels), "f_hz": self.f_hz, "zeta": self.zeta})
+        if self.weight is not None:
+            frame["weight"] = self.weight
         if self.shapes is not None:
             for i, name in enumerate(SHAPE_COORDINATES):
                 frame[name] = self.shapes[:, i]
@@ -95,12 +103,13 @@ def _from_frame(frame: pd.DataFrame, suspension: str | None, source: str) -> Tar
             raise InvalidInputError.of(source, f"needs a column {required!r}, has {columns}")
     if label_column is None:
         raise InvalidInputError.of(source, f"needs a column 'label' (or 'mode'), has {columns}")
-    known = {label_column, "f_hz", "zeta", *SHAPE_COORDINATES, *_IGNORED_COLUMNS}
+    known = {label_column, "f_hz", "zeta", "weight", *SHAPE_COORDINATES, *_IGNORED_COLUMNS}
     for c in columns:
         if c not in known:
             raise InvalidInputError.of(
                 f"{source} column {c!r}",
-                f"is not a target column (label, f_hz, zeta, {', '.join(SHAPE_COORDINATES)})",
+                "is not a target column (label, f_hz, zeta, weight, "
+                f"{', '.join(SHAPE_COORDINATES)})",
             )
     if "suspension" in columns and suspension is not None:
         frame = frame[frame["suspension"].astype(str) == suspension]
@@ -123,6 +132,12 @@ def _from_frame(frame: pd.DataFrame, suspension: str | None, source: str) -> Tar
             raise InvalidInputError.of(
                 f"{source} mode {label!r}", f"zeta must be in [0, 1) (an oscillating mode), got {z:g}"
             )
+    weight = None
+    if "weight" in columns:
+        weight = _numbers(frame["weight"], f"{source} column 'weight'", labels)
+        for label, w in zip(labels, weight):
+            if not w > 0:
+                raise InvalidInputError.of(f"{source} mode {label!r}", f"weight must be > 0, got {w:g}")
     present = [c for c in SHAPE_COORDINATES if c in columns]
     shapes = None
     if present:
@@ -137,7 +152,7 @@ def _from_frame(frame: pd.DataFrame, suspension: str | None, source: str) -> Tar
         for label, shape in zip(labels, shapes):
             if not np.any(shape != 0):
                 raise InvalidInputError.of(f"{source} mode {label!r}", "has an all-zero shape")
-    return Targets(labels, f_hz, zeta, shapes)
+    return Targets(labels, f_hz, zeta, shapes, weight)
 
 
 def _numbers(column: pd.Series[Any], where: str, labels: Sequence[str]) -> _F64:
@@ -238,4 +253,18 @@ def pair_modes(targets: Targets, modes: Sequence[Mode], strict: bool = False) ->
                 f"cannot be paired: its best model mode ({f_model[c]:.3f} Hz) has MAC "
                 f"{macs[r, c]:.2f} < {MIN_START_MAC}",
             )
+    return chosen
+
+
+def follow_modes(eigenvalues: Sequence[complex], modes: Sequence[Mode]) -> list[int]:
+    """The model mode nearest each given eigenvalue (relative distance), one to one: the
+    same physical modes a moment ago, whatever their labels now."""
+    candidates = [i for i, m in enumerate(modes) if m.oscillatory]
+    lam = np.array([modes[i].eigenvalue for i in candidates])
+    ref = np.asarray(eigenvalues, dtype=np.complex128)
+    cost = np.abs(lam[None, :] - ref[:, None]) / np.abs(ref)[:, None]
+    rows, cols = linear_sum_assignment(cost)
+    chosen = [0] * len(ref)
+    for r, c in zip(rows, cols):
+        chosen[int(r)] = candidates[int(c)]
     return chosen
