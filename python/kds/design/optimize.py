@@ -112,12 +112,13 @@ class DesignResult:
     def plot(self, x: str | None = None, y: str | None = None) -> Any:
         """The Pareto plot of two objectives (default the first two): every evaluation, the
         Pareto set, the preset and the best compromise."""
-        import matplotlib.pyplot as plt
+        from matplotlib.figure import Figure
 
         names = [o.name for o in self.objectives]
         x = x or names[0]
         y = y or (names[1] if len(names) > 1 else names[0])
-        fig, ax = plt.subplots(figsize=(6.4, 4.4))
+        fig = Figure(figsize=(6.4, 4.4))
+        ax = fig.subplots()
         ev = self.evaluations
         ok = ev["feasible"].to_numpy(bool)
         ax.scatter(ev.loc[~ok, x], ev.loc[~ok, y], s=8, c="0.8", label="infeasible")
@@ -138,8 +139,6 @@ class DesignResult:
     def save(self, out_dir: str | os.PathLike[str]) -> list[Path]:
         """Write ``pareto.csv``, ``evaluations.csv``, ``pareto.png``, ``best.toml`` and
         ``summary.json`` into ``out_dir``."""
-        import matplotlib.pyplot as plt
-
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         paths = [out / n for n in ("pareto.csv", "evaluations.csv", "pareto.png", "best.toml",
@@ -148,7 +147,6 @@ class DesignResult:
         self.evaluations.to_csv(paths[1], index=False)
         fig = self.plot()
         fig.savefig(paths[2], dpi=120)
-        plt.close(fig)
         summary: dict[str, Any] = {
             "algorithm": self.algorithm,
             "evaluations": len(self.evaluations),

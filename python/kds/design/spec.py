@@ -64,7 +64,7 @@ def optimize_toml(
         table.get("constraints", []),
         executor=executor,
         seed=study.seed,
-        analyses=[a.to_dict() for a in study.analyses],
+        analyses=doc["analysis"],  # the tables as written (validated by the study above)
         store=store,
         name=study.name,
         **kwargs,

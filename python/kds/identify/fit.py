@@ -46,8 +46,8 @@ NULL_TOLERANCE = 1e-6
 #: Default bounds of a free parameter without its own: this factor either side of its start
 #: value, clipped to the catalogue's plausible range.
 DEFAULT_BOUND_FACTOR = 10.0
-#: Residual of an evaluation the model refuses (a combination whose matrices are not finite):
-#: large and constant, so the optimiser steps back.
+#: Residual scale of an evaluation the model refuses (a combination whose matrices are not
+#: finite, or one whose modes are too damped to pair).
 _REFUSED_RESIDUAL = 1e4
 #: Relative step of the central differences of the final Jacobian (in log parameters).
 _JAC_STEP = 1e-6
@@ -105,7 +105,11 @@ class _Problem:
         try:
             return self.evaluate(self.vehicle_at(x), follow=follow)[0]
         except KdsError:
-            return np.full(self.n_residuals, _REFUSED_RESIDUAL)
+            # Refused (a combination the model rejects, or too few oscillating modes left to
+            # pair): large, and growing away from the middle of the bounds, so that the
+            # optimiser has a slope back instead of a plateau.
+            away = float(np.linalg.norm(x - 0.5 * (self.lower + self.upper)))
+            return np.full(self.n_residuals, _REFUSED_RESIDUAL * (1.0 + away))
 
     @property
     def n_residuals(self) -> int:
