@@ -54,7 +54,11 @@ METRICS: dict[str, dict[str, tuple[str, str]]] = {
         ),
     },
     "ride": {
-        "<class>.<speed>.rms": ("m/s²", "RMS vertical acceleration of the sprung mass"),
+        "<class>.<speed>.rms": (
+            "m/s²",
+            "RMS vertical acceleration of the sprung mass (at the CG, or at the analysis's "
+            "point = [x, y])",
+        ),
         "<class>.<speed>.rms_<weighting>": (
             "m/s²",
             "the same, ISO 2631-1 frequency-weighted (Wk vertical, Wd horizontal)",
@@ -165,6 +169,8 @@ def _run_ride(
         extra["dt"] = o["dt"]
     if o["warmup_s"] is not None:
         extra["warmup"] = o["warmup_s"]
+    if o.get("point") is not None:  # a body point (x, y) instead of the CG
+        extra["point"] = tuple(o["point"])
     n = len(seeds) if o["method"] == "time" else 1
     outcomes = [_Outcome({}) for _ in range(n)]
     try:
@@ -174,7 +180,8 @@ def _run_ride(
                     weighting = None if w == "none" else w
                     key = _ride_suffix(c, v, w)
                     if o["method"] == "spectral":
-                        value = ride.rms_acceleration(vehicle, c, v, weighting).value
+                        point = extra.get("point")
+                        value = ride.rms_acceleration(vehicle, c, v, weighting, point=point).value
                         outcomes[0].values[key] = value
                         continue
                     per_seed = ride.per_seed_rms(

@@ -83,6 +83,7 @@ _ANALYSIS_KEYS = {
         "method",
         "dt",
         "warmup_s",
+        "point",
     ),
     "modes": ("kind", "name", "method", "lines"),
 }
@@ -279,6 +280,11 @@ class Analysis:
                 if table.get("warmup_s") is None
                 else positive(f"{where}.warmup_s", table["warmup_s"], "s"),
             }
+            if "point" in table:  # only when given: older specs keep their hash
+                point = table["point"]
+                if not isinstance(point, list) or len(point) != 2:
+                    raise InvalidInputError.of(f"{where}.point", "must be [x, y] (m from the CG)")
+                options["point"] = tuple(finite(f"{where}.point", v, "m") for v in point)
             default_name = "ride"
         else:
             options = {
