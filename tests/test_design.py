@@ -22,7 +22,9 @@ KNOWN = ["max modes.roll.zeta", "min R_v"]
 
 
 def roll_zeta(r_v: float) -> float:
-    return float(kds.Vehicle.paper().replace(R_v=r_v).modes("eig").by_label("roll")[0].damping_ratio)
+    return float(
+        kds.Vehicle.paper().replace(R_v=r_v).modes("eig").by_label("roll")[0].damping_ratio
+    )
 
 
 def test_non_dominated_matches_brute_force() -> None:
@@ -42,8 +44,9 @@ def known_front() -> kds.design.DesignResult:
 
 
 def test_finds_the_known_front(known_front: kds.design.DesignResult) -> None:
-    best = minimize_scalar(lambda u: -roll_zeta(10**u), bounds=(8, 11), method="bounded",
-                           options={"xatol": 1e-4})  # fmt: skip
+    best = minimize_scalar(
+        lambda u: -roll_zeta(10**u), bounds=(8, 11), method="bounded", options={"xatol": 1e-4}
+    )
     r_star = 10**best.x
     front = known_front.pareto["R_v"].to_numpy()
     assert np.all(front <= r_star * 1.02)
@@ -77,11 +80,23 @@ def test_pareto_points_re_evaluate_to_their_stored_objectives(
 def test_fishhook_and_ride_objectives_re_evaluate_bit_for_bit() -> None:
     analyses = [
         {"kind": "manoeuvre", "scenario": "fishhook", "params": {"duration": 2.0}},
-        {"kind": "ride", "method": "spectral", "road_class": "C", "speed_kmh": 90, "weighting": "Wk"},
+        {
+            "kind": "ride",
+            "method": "spectral",
+            "road_class": "C",
+            "speed_kmh": 90,
+            "weighting": "Wk",
+        },
     ]
-    r = optimize(kds.Vehicle.paper(), {"P_0": (25e5, 60e5), "K_h_f": (10e3, 30e3)},
-                 ["min fishhook.peak_roll_deg", "min ride.C.90.rms_Wk"], ["no warning"],
-                 population=6, generations=2, analyses=analyses)  # fmt: skip
+    r = optimize(
+        kds.Vehicle.paper(),
+        {"P_0": (25e5, 60e5), "K_h_f": (10e3, 30e3)},
+        ["min fishhook.peak_roll_deg", "min ride.C.90.rms_Wk"],
+        ["no warning"],
+        population=6,
+        generations=2,
+        analyses=analyses,
+    )
     assert len(r.evaluations) == 12 and not r.pareto.empty
     for _, row in r.pareto.iterrows():
         v = r.vehicle_of(row)
@@ -94,8 +109,14 @@ def test_fishhook_and_ride_objectives_re_evaluate_bit_for_bit() -> None:
 
 
 def test_constraints_are_honoured_and_the_preset_is_placed() -> None:
-    r = optimize(kds.Vehicle.paper(), FREE_RV, KNOWN, ["modes.roll.f_hz <= 1.0 * preset"],
-                 population=8, generations=4)  # fmt: skip
+    r = optimize(
+        kds.Vehicle.paper(),
+        FREE_RV,
+        KNOWN,
+        ["modes.roll.f_hz <= 1.0 * preset"],
+        population=8,
+        generations=4,
+    )
     preset_f = r.preset["modes.roll.f_hz"]
     assert np.all(r.pareto["modes.roll.f_hz"] <= preset_f * (1 + 1e-12))
     infeasible = r.evaluations[~r.evaluations["feasible"]]
@@ -105,8 +126,9 @@ def test_constraints_are_honoured_and_the_preset_is_placed() -> None:
 
 
 def test_single_objective_uses_differential_evolution() -> None:
-    r = optimize(kds.Vehicle.paper(), FREE_RV, ["max modes.roll.zeta"], population=8,
-                 generations=6, seed=1)  # fmt: skip
+    r = optimize(
+        kds.Vehicle.paper(), FREE_RV, ["max modes.roll.zeta"], population=8, generations=6, seed=1
+    )
     assert r.algorithm == "de"
     best = r.best_compromise()
     assert best["modes.roll.zeta"] == r.evaluations["modes.roll.zeta"].max()
@@ -114,21 +136,30 @@ def test_single_objective_uses_differential_evolution() -> None:
 
 
 def test_resumes_from_its_store(tmp_path: Path) -> None:
-    first = optimize(kds.Vehicle.paper(), FREE_RV, KNOWN, population=6, generations=3,
-                     store=tmp_path / "runs")  # fmt: skip
+    first = optimize(
+        kds.Vehicle.paper(), FREE_RV, KNOWN, population=6, generations=3, store=tmp_path / "runs"
+    )
     parts = sorted((tmp_path / "runs").glob("*/parts/*.parquet"))
     stamps = [p.stat().st_mtime_ns for p in parts]
-    second = optimize(kds.Vehicle.paper(), FREE_RV, KNOWN, population=6, generations=3,
-                      store=tmp_path / "runs")  # fmt: skip
+    second = optimize(
+        kds.Vehicle.paper(), FREE_RV, KNOWN, population=6, generations=3, store=tmp_path / "runs"
+    )
     assert [p.stat().st_mtime_ns for p in parts] == stamps  # nothing recomputed
     pd.testing.assert_frame_equal(first.evaluations, second.evaluations)
     assert (tmp_path / "runs" / "preset" / "study.json").exists()
 
 
-def test_save_exports_the_best_compromise(tmp_path: Path, known_front: kds.design.DesignResult) -> None:
+def test_save_exports_the_best_compromise(
+    tmp_path: Path, known_front: kds.design.DesignResult
+) -> None:
     paths = known_front.save(tmp_path)
-    assert {p.name for p in paths} == {"pareto.csv", "evaluations.csv", "pareto.png", "best.toml",
-                                       "summary.json"}  # fmt: skip
+    assert {p.name for p in paths} == {
+        "pareto.csv",
+        "evaluations.csv",
+        "pareto.png",
+        "best.toml",
+        "summary.json",
+    }
     assert kds.Vehicle.from_toml(tmp_path / "best.toml") == known_front.best_vehicle()
 
 

@@ -36,8 +36,13 @@ def model_targets(vehicle: kds.Vehicle, shapes: bool = False) -> pd.DataFrame:
 
 def test_recovers_vcs_parameters_from_exact_modes() -> None:
     truth = kds.Vehicle.paper("conventional").replace(eta_f=0.45, eta_r=0.5)
-    fit = fit_modes(kds.Vehicle.paper("conventional"), model_targets(truth), ["eta_f", "eta_r"],
-                    starts=3, workers=1)  # fmt: skip
+    fit = fit_modes(
+        kds.Vehicle.paper("conventional"),
+        model_targets(truth),
+        ["eta_f", "eta_r"],
+        starts=3,
+        workers=1,
+    )
     assert fit.parameters.loc["eta_f", "estimate"] == pytest.approx(0.45, rel=1e-5)
     assert fit.parameters.loc["eta_r", "estimate"] == pytest.approx(0.5, rel=1e-5)
     assert np.max(np.abs(fit.modes["fitted_error_pct"])) < 1e-4
@@ -52,8 +57,10 @@ def tracked_targets(start: kds.Vehicle, truth: kds.Vehicle, steps: int = 20) -> 
     the VKDS's labels change (its warp hop and a bar mode swap labels near the preset)."""
     from kds.identify.targets import follow_modes
 
-    first = {label: sorted(start.modes("eig").by_label(label), key=lambda m: m.frequency_hz)[0]
-             for label in LABELS}  # fmt: skip
+    first = {
+        label: sorted(start.modes("eig").by_label(label), key=lambda m: m.frequency_hz)[0]
+        for label in LABELS
+    }
     eigenvalues = [m.eigenvalue for m in first.values()]
     changed = {k: v for k, v in truth.params.items() if v != start.params[k]}
     for u in np.linspace(0, 1, steps + 1)[1:]:
@@ -64,8 +71,14 @@ def tracked_targets(start: kds.Vehicle, truth: kds.Vehicle, steps: int = 20) -> 
     rows = []
     for label, i in zip(LABELS, follow_modes(eigenvalues, modes)):
         m = modes[i]
-        rows.append({"label": label, "f_hz": m.frequency_hz, "zeta": m.damping_ratio,
-                     **dict(zip(SHAPE_COORDINATES, m.shape[:7]))})  # fmt: skip
+        rows.append(
+            {
+                "label": label,
+                "f_hz": m.frequency_hz,
+                "zeta": m.damping_ratio,
+                **dict(zip(SHAPE_COORDINATES, m.shape[:7])),
+            }
+        )
     return pd.DataFrame(rows)
 
 
@@ -134,8 +147,14 @@ def test_assignment_never_uses_a_model_mode_twice() -> None:
     roll = vehicle.modes("eig").by_label("roll")[0]
     shape = dict(zip(SHAPE_COORDINATES, roll.shape[:7]))
     # Two targets that both look like the roll mode: they must get two different modes.
-    targets = Targets.of(pd.DataFrame([{"label": "a", "f_hz": roll.frequency_hz, "zeta": 0.3, **shape},
-                                       {"label": "b", "f_hz": roll.frequency_hz * 1.01, "zeta": 0.3, **shape}]))  # fmt: skip
+    targets = Targets.of(
+        pd.DataFrame(
+            [
+                {"label": "a", "f_hz": roll.frequency_hz, "zeta": 0.3, **shape},
+                {"label": "b", "f_hz": roll.frequency_hz * 1.01, "zeta": 0.3, **shape},
+            ]
+        )
+    )
     chosen = pair_modes(targets, modes)
     assert len(set(chosen)) == 2
 
@@ -144,8 +163,12 @@ def test_assignment_never_uses_a_model_mode_twice() -> None:
     ("change", "message"),
     [
         (lambda t: t.assign(label=["rolling", *t["label"][1:]]), "cannot be paired"),
-        (lambda t: pd.concat([t] * 3, ignore_index=True).assign(label=[f"m{i}" for i in range(21)]),
-         "cannot be paired"),
+        (
+            lambda t: pd.concat([t] * 3, ignore_index=True).assign(
+                label=[f"m{i}" for i in range(21)]
+            ),
+            "cannot be paired",
+        ),
         (lambda t: t.assign(label=["roll"] * len(t)), "names a mode twice"),
         (lambda t: t.drop(columns="zeta"), "needs a column 'zeta'"),
         (lambda t: t.assign(zeta=1.2), "zeta must be in [0, 1)"),
@@ -193,25 +216,33 @@ def test_executors_give_the_same_fit() -> None:
     targets = model_targets(truth)
     here = fit_modes(kds.Vehicle.paper(), targets, ["R_v", "K_h_r"], starts=3, workers=1)
     with cf.ThreadPoolExecutor(2) as pool:
-        threaded = fit_modes(kds.Vehicle.paper(), targets, ["R_v", "K_h_r"], starts=3,
-                             executor=pool)  # fmt: skip
+        threaded = fit_modes(
+            kds.Vehicle.paper(), targets, ["R_v", "K_h_r"], starts=3, executor=pool
+        )
     pd.testing.assert_frame_equal(here.starts, threaded.starts)
 
 
 def test_dask_client_runs_the_starts() -> None:
     distributed = pytest.importorskip("distributed")
     truth = kds.Vehicle.paper().replace(R_v=2.0e9, K_h_r=8e3)  # the preset's labels intact
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:  # fmt: skip
-        fit = fit_modes(kds.Vehicle.paper(), model_targets(truth), ["R_v", "K_h_r"], starts=2,
-                        executor=client)  # fmt: skip
+    with (
+        distributed.LocalCluster(
+            n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as client,
+    ):
+        fit = fit_modes(
+            kds.Vehicle.paper(), model_targets(truth), ["R_v", "K_h_r"], starts=2, executor=client
+        )
     assert fit.parameters.loc["R_v", "estimate"] == pytest.approx(2.0e9, rel=1e-4)
 
 
 def test_read_targets_csv_with_complex_shapes(tmp_path: Path) -> None:
     path = tmp_path / "t.csv"
-    path.write_text("label,f_hz,zeta,z_s,theta,phi,z_A,z_B,z_C,z_D\n"
-                    "roll,1.6,0.3,0,0,1,0.06+0.05i,-0.06-0.05i,0.06+0.04i,-0.06-0.04i\n")  # fmt: skip
+    path.write_text(
+        "label,f_hz,zeta,z_s,theta,phi,z_A,z_B,z_C,z_D\n"
+        "roll,1.6,0.3,0,0,1,0.06+0.05i,-0.06-0.05i,0.06+0.04i,-0.06-0.04i\n"
+    )
     t = read_targets(path)
     assert t.shapes is not None and t.shapes[0, 3] == pytest.approx(0.06 + 0.05j)
     path.write_text("label,f_hz,zeta\nroll,1.6\n")
@@ -228,8 +259,9 @@ def test_paper_table_matches_the_shared_csv() -> None:
 
 def test_vcs_fit_recovers_model_md_bar_motion_ratios() -> None:
     vcs = kds.Vehicle.paper("conventional")
-    fit = fit_modes(vcs, paper_targets("conventional"), identified_free("conventional"),
-                    starts=4, workers=1)  # fmt: skip
+    fit = fit_modes(
+        vcs, paper_targets("conventional"), identified_free("conventional"), starts=4, workers=1
+    )
     # MODEL.md gives them to three decimals (0.396, 0.592).
     for name in ("eta_f", "eta_r"):
         assert fit.parameters.loc[name, "estimate"] == pytest.approx(
@@ -256,7 +288,9 @@ def test_vkds_roll_and_left_right_hop_conflict_is_structural() -> None:
 def test_meeting_roll_costs_the_left_right_hop() -> None:
     vkds = kds.Vehicle.paper()
     table = paper_targets("kds").to_frame()
-    weights = [1.0 if m == "roll" else 0.01 if m == "hop-left-right" else 1.0 for m in table["label"]]
+    weights = [
+        1.0 if m == "roll" else 0.01 if m == "hop-left-right" else 1.0 for m in table["label"]
+    ]
     fit = fit_modes(vkds, table.assign(weight=weights), identified_free("kds"), starts=1, workers=1)
     modes = fit.modes.set_index("label")
     assert abs(modes.loc["roll", "fitted_error_pct"]) < 0.5
@@ -269,12 +303,29 @@ def test_cli_identify(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> Non
 
     csv = tmp_path / "targets.csv"
     model_targets(kds.Vehicle.paper().replace(R_v=2.0e9, K_h_r=8e3)).to_csv(csv, index=False)
-    assert main(["identify", str(csv), "--free", "R_v", "--starts", "1", "--workers", "1",
-                 "--out", str(tmp_path / "fit")]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "identify",
+                str(csv),
+                "--free",
+                "R_v",
+                "--starts",
+                "1",
+                "--workers",
+                "1",
+                "--out",
+                str(tmp_path / "fit"),
+            ]
+        )
+        == 0
+    )
     assert (tmp_path / "fit" / "vehicle.toml").exists()
     assert "R_v" in capsys.readouterr().out
     bad = tmp_path / "bad.csv"
     bad.write_text("label,f_hz,zeta\nrolling,1.6,0.3\n")
     assert main(["identify", str(bad), "--free", "R_v", "--workers", "1"]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("kds: error: ") and "cannot be paired" in err and len(err.splitlines()) == 1
+    assert (
+        err.startswith("kds: error: ") and "cannot be paired" in err and len(err.splitlines()) == 1
+    )

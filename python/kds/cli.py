@@ -445,7 +445,6 @@ def main(argv: list[str] | None = None) -> int:
         return 130
 
 
-
 # ---- identification and design (issue 13) -------------------------------------------------
 def _identify(args: argparse.Namespace) -> int:
     from kds.identify import fit_modes
@@ -475,9 +474,10 @@ def _optimize(args: argparse.Namespace) -> int:
         progress=not args.quiet,
     )
     paths = result.save(args.out)
+    placed = "dominated" if result.preset["dominated"] else "not dominated"
     print(
         f"{len(result.evaluations)} designs evaluated in {result.seconds:.1f} s; Pareto set of "
-        f"{len(result.pareto)}; preset {'dominated' if result.preset['dominated'] else 'not dominated'}"
+        f"{len(result.pareto)}; preset {placed}"
     )
     print(f"wrote {', '.join(p.name for p in paths)} in {args.out} (evaluations in runs/)")
     return 0

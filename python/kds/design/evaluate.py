@@ -51,15 +51,24 @@ def infer_analyses(names: Sequence[str]) -> list[dict[str, Any]]:
             try:
                 speed = float(parts[2])
             except ValueError:
-                raise InvalidInputError.of(f"metric {name!r}", "its speed is not a number") from None
+                raise InvalidInputError.of(
+                    f"metric {name!r}", "its speed is not a number"
+                ) from None
             weighting = parts[3][4:] or "none"
             for items, item in ((classes, parts[1]), (speeds, speed), (weightings, weighting)):
                 if item not in items:
                     items.append(item)  # type: ignore[arg-type]
         seen.add(head)
     if classes:
-        analyses.append({"kind": "ride", "method": "spectral", "road_class": classes,
-                         "speed_kmh": speeds, "weighting": weightings})  # fmt: skip
+        analyses.append(
+            {
+                "kind": "ride",
+                "method": "spectral",
+                "road_class": classes,
+                "speed_kmh": speeds,
+                "weighting": weightings,
+            }
+        )
     return analyses
 
 
@@ -79,7 +88,9 @@ def base_study(
         "analysis": [dict(a) for a in analyses],
     }
     study = Study.from_dict(doc, source="design")
-    return dataclasses.replace(study, vehicle=vehicle, vehicle_source="<given>", factors=tuple(factors))
+    return dataclasses.replace(
+        study, vehicle=vehicle, vehicle_source="<given>", factors=tuple(factors)
+    )
 
 
 class Evaluator:
@@ -132,7 +143,9 @@ class Evaluator:
         )
         self.evaluations += len(table)
         status = rows.groupby("design")["status"].agg(
-            lambda s: "error" if (s == "error").any() else "warning" if (s == "warning").any() else "ok"
+            lambda s: (
+                "error" if (s == "error").any() else "warning" if (s == "warning").any() else "ok"
+            )
         )
         message = rows.groupby("design")["message"].agg(lambda s: "; ".join(sorted(set(s) - {""})))
         values = rows.groupby("design")[self.metrics].mean()

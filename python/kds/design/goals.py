@@ -58,9 +58,9 @@ class Constraint:
     def names(self) -> list[str]:
         """The metric or parameter names the constraint reads."""
         sides = [s for s in (self.left, self.right) if s is not None]
-        return [s.name for s in sides if s.name not in (None, "preset")]  # type: ignore[misc]
+        return [s.name for s in sides if s.name is not None and s.name != "preset"]
 
-    def margin(self, values: Mapping[str, float], preset: Mapping[str, float]) -> float:
+    def margin(self, values: Mapping[str, Any], preset: Mapping[str, Any]) -> float:
         """How far inside the constraint a design is (≥ 0: satisfied), relative to the right
         side's magnitude; ``values`` maps names to the design's values (and ``status``)."""
         if self.left is None or self.right is None:
@@ -88,7 +88,9 @@ def parse_objective(value: Any) -> Objective:
     if isinstance(value, Objective):
         return value
     if not isinstance(value, str) or not value.strip():
-        raise InvalidInputError.of("objective", f"must be a string such as 'min NAME', got {value!r}")
+        raise InvalidInputError.of(
+            "objective", f"must be a string such as 'min NAME', got {value!r}"
+        )
     words = value.split()
     sense = 1
     if words[0] in ("min", "minimize", "max", "maximize"):
@@ -140,9 +142,7 @@ def parse_constraint(value: Any) -> Constraint:
     raise InvalidInputError.of(where, f"must be 'LEFT <= RIGHT', 'LEFT >= RIGHT' or {NO_WARNING!r}")
 
 
-def check_names(
-    names: Sequence[str], metrics: Sequence[str], suspension: str, where: str
-) -> None:
+def check_names(names: Sequence[str], metrics: Sequence[str], suspension: str, where: str) -> None:
     """Refuse a name that is neither a metric the analyses give nor a parameter."""
     for name in names:
         if name in metrics:

@@ -141,8 +141,10 @@ class DesignResult:
         ``summary.json`` into ``out_dir``."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        paths = [out / n for n in ("pareto.csv", "evaluations.csv", "pareto.png", "best.toml",
-                                   "summary.json")]  # fmt: skip
+        paths = [
+            out / n
+            for n in ("pareto.csv", "evaluations.csv", "pareto.png", "best.toml", "summary.json")
+        ]
         self.pareto.to_csv(paths[0], index=False)
         self.evaluations.to_csv(paths[1], index=False)
         fig = self.plot()
@@ -184,7 +186,9 @@ def _factors(vehicle: Vehicle, free: Mapping[str, Any]) -> list[Factor]:
             out.append(spec)
             continue
         if not isinstance(spec, (tuple, list)) or len(spec) not in (2, 3):
-            raise InvalidInputError.of(f"free[{name!r}]", "must be (low, high) or (low, high, 'log')")
+            raise InvalidInputError.of(
+                f"free[{name!r}]", "must be (low, high) or (low, high, 'log')"
+            )
         bounds: dict[str, Any] = {"bounds": [spec[0], spec[1]]}
         if len(spec) == 3:
             bounds["scale"] = spec[2]
@@ -220,7 +224,7 @@ class _Scorer:
         f = np.empty((len(rows), len(self.objectives)))
         g = np.empty((len(rows), len(self.constraints)))
         for i, row in enumerate(rows.to_dict("records")):
-            values = self.values(row)
+            values = self.values({str(k): v for k, v in row.items()})
             failed = row.get("status") == "error"
             for j, o in enumerate(self.objectives):
                 v = float(values[o.name])
@@ -285,7 +289,9 @@ def optimize(
     """
     started = time.perf_counter()
     if not isinstance(vehicle, Vehicle):
-        raise InvalidInputError.of("vehicle", f"must be a kds.Vehicle, got {type(vehicle).__name__}")
+        raise InvalidInputError.of(
+            "vehicle", f"must be a kds.Vehicle, got {type(vehicle).__name__}"
+        )
     goals = tuple(parse_objective(o) for o in objectives)
     if not goals:
         raise InvalidInputError.of("objectives", "names no objective")
@@ -303,14 +309,17 @@ def optimize(
     metric_names = [n for n in wanted if n not in PARAMETERS]
     analysis_docs = list(analyses) if analyses is not None else infer_analyses(metric_names)
     if not analysis_docs:
-        raise InvalidInputError.of("objectives", "need a metric of an analysis, not parameters only")
+        raise InvalidInputError.of(
+            "objectives", "need a metric of an analysis, not parameters only"
+        )
     study = base_study(vehicle, factors, analysis_docs, name, seed_value)
     evaluator = Evaluator(study, store, executor, workers, threads, progress)
     check_names(wanted, evaluator.metrics, vehicle.suspension, "objective or constraint")
     try:
         start = pd.DataFrame([{f.name: vehicle.params[f.name] for f in factors}])
         preset_rows = evaluator(start, "preset")
-        preset_values = {**vehicle.params, **preset_rows.iloc[0].to_dict()}
+        preset_values: dict[str, Any] = {**vehicle.params}
+        preset_values.update({str(k): v for k, v in preset_rows.iloc[0].to_dict().items()})
         scorer = _Scorer(vehicle, goals, rules, preset_values)
         frames: list[pd.DataFrame] = []
 

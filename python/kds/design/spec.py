@@ -46,7 +46,8 @@ def optimize_toml(
     for key in table:
         if key not in _OPTIMIZE_KEYS:
             raise InvalidInputError.of(
-                f"{source}: optimize.{key}", f"is not a key here (keys: {', '.join(_OPTIMIZE_KEYS)})"
+                f"{source}: optimize.{key}",
+                f"is not a key here (keys: {', '.join(_OPTIMIZE_KEYS)})",
             )
     study = Study.from_dict(doc, base_dir=Path(source).parent, source=Path(source).name)
     for f in study.factors:
@@ -55,8 +56,9 @@ def optimize_toml(
     for key in ("objectives", "constraints"):
         if not isinstance(table.get(key, []), list):
             raise InvalidInputError.of(f"{source}: optimize.{key}", "must be a list of strings")
-    kwargs: dict[str, Any] = {k: table[k] for k in ("algorithm", "population", "generations")
-                              if k in table}  # fmt: skip
+    kwargs: dict[str, Any] = {
+        k: table[k] for k in ("algorithm", "population", "generations") if k in table
+    }
     return optimize(
         study.vehicle,
         {f.name: f for f in study.factors},

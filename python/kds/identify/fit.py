@@ -389,7 +389,9 @@ def fit_modes(
     """
     started = time.perf_counter()
     if not isinstance(vehicle, Vehicle):
-        raise InvalidInputError.of("vehicle", f"must be a kds.Vehicle, got {type(vehicle).__name__}")
+        raise InvalidInputError.of(
+            "vehicle", f"must be a kds.Vehicle, got {type(vehicle).__name__}"
+        )
     target_set = Targets.of(targets, vehicle.suspension)
     names = tuple(free)
     if not names:
@@ -399,7 +401,8 @@ def fit_modes(
             raise InvalidInputError.of(f"free parameter {name!r}", "is not in the catalogue")
         if not PARAMETERS[name].used_for(vehicle.suspension):
             raise InvalidInputError.of(
-                f"free parameter {name!r}", f"is not a parameter of the {vehicle.suspension} vehicle"
+                f"free parameter {name!r}",
+                f"is not a parameter of the {vehicle.suspension} vehicle",
             )
     if len(set(names)) != len(names):
         raise InvalidInputError.of("free", f"names a parameter twice: {list(names)}")
@@ -408,8 +411,14 @@ def fit_modes(
     problem = _Problem(vehicle, target_set, names, lower, upper, _weights(weights))
     start_residual, start_modes = problem.evaluate(vehicle, strict=True)
 
-    x_start = np.clip([math.log(vehicle.params[n]) if vehicle.params[n] > 0 else lower[i]
-                       for i, n in enumerate(names)], lower, upper)  # fmt: skip
+    x_start = np.clip(
+        [
+            math.log(vehicle.params[n]) if vehicle.params[n] > 0 else lower[i]
+            for i, n in enumerate(names)
+        ],
+        lower,
+        upper,
+    )
     points = [np.asarray(x_start, dtype=np.float64)]
     if n_starts > 1:
         unit = qmc.LatinHypercube(d=len(names), seed=seed).random(n_starts - 1)
@@ -420,8 +429,19 @@ def fit_modes(
     fitted = problem.vehicle_at(best.x)
     residual, fitted_modes = problem.evaluate(fitted)
     evaluations = 1 + sum(r.evaluations for r in runs) + jac_evaluations + 1
-    return _result(problem, fitted, best, runs, jac, residual, start_modes, fitted_modes,
-                   evaluations, time.perf_counter() - started, start_residual)  # fmt: skip
+    return _result(
+        problem,
+        fitted,
+        best,
+        runs,
+        jac,
+        residual,
+        start_modes,
+        fitted_modes,
+        evaluations,
+        time.perf_counter() - started,
+        start_residual,
+    )
 
 
 def _result(
@@ -487,9 +507,17 @@ def _result(
             row["start_mac"], row["fitted_mac"] = s0["mac"], s1["mac"]
         rows.append(row)
     starts = pd.DataFrame(
-        [{"start": k, "cost": r.cost, "evaluations": r.evaluations, "status": r.status,
-          **{name: math.exp(v) for name, v in zip(names, r.x)}} for k, r in enumerate(runs)]
-    )  # fmt: skip
+        [
+            {
+                "start": k,
+                "cost": r.cost,
+                "evaluations": r.evaluations,
+                "status": r.status,
+                **{name: math.exp(v) for name, v in zip(names, r.x)},
+            }
+            for k, r in enumerate(runs)
+        ]
+    )
     w_f, w_z, w_mac = problem.weights
     return FitResult(
         vehicle=fitted,

@@ -10,9 +10,8 @@ VKDS's roll and left–right hop cannot be met together. :func:`paper_section` r
 from __future__ import annotations
 
 import io
-import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -125,7 +124,9 @@ def conflict(vehicle: Vehicle, free: list[str], targets: Targets | None = None) 
     u, s, _ = np.linalg.svd(jac, full_matrices=False)
     components = u.T @ (-residual)
     frame = pd.DataFrame(jac, index=rows, columns=free)
-    damping = frame.loc["hop-left-right zeta"] / frame.loc["roll zeta"]
+    damping = pd.Series(
+        jac[rows.index("hop-left-right zeta")] / jac[rows.index("roll zeta")], index=free
+    )
     return Conflict(
         jacobian=frame,
         singular_values=s,
@@ -149,11 +150,16 @@ class PaperAnalysis:
     tradeoff: pd.DataFrame
 
 
+def cell(frame: pd.DataFrame, row: Any, column: str) -> float:
+    """One number of a table, as a float."""
+    return float(cast(Any, frame.at[row, column]))
+
+
 def _errors(fit: FitResult, label: str) -> dict[str, float]:
-    row = fit.modes.set_index("label").loc[label]
+    modes = fit.modes.set_index("label")
     return {
-        f"{label} error %": float(row["fitted_error_pct"]),
-        f"{label} zeta error": float(row["fitted_zeta_error"]),
+        f"{label} error %": cell(modes, label, "fitted_error_pct"),
+        f"{label} zeta error": cell(modes, label, "fitted_zeta_error"),
     }
 
 
@@ -177,35 +183,39 @@ def paper_analysis(quick: bool = False, executor: Any = None) -> PaperAnalysis:
     """
     workers = 1 if quick else None
     vcs = Vehicle.paper("conventional")
-    vcs_fit = fit_modes(vcs, paper_targets("conventional"), identified_free("conventional"),
-                        starts=1 if quick else 4, workers=1)  # fmt: skip
+    vcs_fit = fit_modes(
+        vcs,
+        paper_targets("conventional"),
+        identified_free("conventional"),
+        starts=1 if quick else 4,
+        workers=1,
+    )
     vkds = Vehicle.paper("kds")
     free = identified_free("kds")
-    vkds_fit = fit_modes(vkds, paper_targets("kds"), free, starts=1 if quick else 16,
-                         executor=executor, workers=workers)  # fmt: skip
+    vkds_fit = fit_modes(
+        vkds,
+        paper_targets("kds"),
+        free,
+        starts=1 if quick else 16,
+        executor=executor,
+        workers=workers,
+    )
     mechanical = [n for n in free if n != "h"]  # h enters no mode (the roll moment's arm)
     found = conflict(vkds, mechanical)
     rows = [_tradeoff_row(1.0, 1.0, vkds_fit)]
     table = paper_targets("kds").to_frame()
-    pairs = [(1.0, 0.01), (0.01, 1.0)] if quick else [(1.0, 0.1), (1.0, 0.01), (0.1, 1.0), (0.01, 1.0)]
+    pairs = (
+        [(1.0, 0.01), (0.01, 1.0)] if quick else [(1.0, 0.1), (1.0, 0.01), (0.1, 1.0), (0.01, 1.0)]
+    )
     for roll_weight, lr_weight in pairs:
-        weighted = table.assign(weight=[
-            roll_weight if m == "roll" else lr_weight if m == "hop-left-right" else 1.0
-            for m in table["label"]
-        ])  # fmt: skip
-        fit = fit_modes(vkds, weighted, free, starts=1 if quick else 4, executor=executor,
-                        workers=workers)  # fmt: skip
+        weighted = table.assign(
+            weight=[
+                roll_weight if m == "roll" else lr_weight if m == "hop-left-right" else 1.0
+                for m in table["label"]
+            ]
+        )
+        fit = fit_modes(
+            vkds, weighted, free, starts=1 if quick else 4, executor=executor, workers=workers
+        )
         rows.append(_tradeoff_row(roll_weight, lr_weight, fit))
     return PaperAnalysis(vcs_fit, vkds_fit, found, pd.DataFrame(rows))
-
-
-def strongest(conflict: Conflict, k: int) -> str:
-    """The parameters of the largest |dζ(roll)|, with their damping ratio, as text."""
-    roll = conflict.jacobian.loc["roll zeta"].abs().sort_values(ascending=False)
-    parts = [f"{n} {conflict.damping_ratio[n]:.1f}×" for n in roll.index[:k]]
-    return ", ".join(parts)
-
-
-def finite_or_nan(value: float) -> float:
-    """``value`` if finite, else NaN (for summary.json)."""
-    return value if math.isfinite(value) else math.nan

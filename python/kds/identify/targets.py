@@ -130,14 +130,17 @@ def _from_frame(frame: pd.DataFrame, suspension: str | None, source: str) -> Tar
             raise InvalidInputError.of(f"{source} mode {label!r}", f"f_hz must be > 0, got {f:g}")
         if not 0 <= z < 1:
             raise InvalidInputError.of(
-                f"{source} mode {label!r}", f"zeta must be in [0, 1) (an oscillating mode), got {z:g}"
+                f"{source} mode {label!r}",
+                f"zeta must be in [0, 1) (an oscillating mode), got {z:g}",
             )
     weight = None
     if "weight" in columns:
         weight = _numbers(frame["weight"], f"{source} column 'weight'", labels)
         for label, w in zip(labels, weight):
             if not w > 0:
-                raise InvalidInputError.of(f"{source} mode {label!r}", f"weight must be > 0, got {w:g}")
+                raise InvalidInputError.of(
+                    f"{source} mode {label!r}", f"weight must be > 0, got {w:g}"
+                )
     present = [c for c in SHAPE_COORDINATES if c in columns]
     shapes = None
     if present:
@@ -145,10 +148,12 @@ def _from_frame(frame: pd.DataFrame, suspension: str | None, source: str) -> Tar
             missing = [c for c in SHAPE_COORDINATES if c not in present]
             raise InvalidInputError.of(source, f"gives part of a mode shape; missing {missing}")
         shapes = np.array(
-            [[_complex(frame[c].iloc[i], f"{source} mode {labels[i]!r} {c}") for c in present]
-             for i in range(len(labels))],
+            [
+                [_complex(frame[c].iloc[i], f"{source} mode {labels[i]!r} {c}") for c in present]
+                for i in range(len(labels))
+            ],
             dtype=np.complex128,
-        )  # fmt: skip
+        )
         for label, shape in zip(labels, shapes):
             if not np.any(shape != 0):
                 raise InvalidInputError.of(f"{source} mode {label!r}", "has an all-zero shape")
@@ -178,7 +183,9 @@ def _complex(value: Any, where: str) -> complex:
         try:
             z = complex(text)
         except ValueError:
-            raise InvalidInputError.of(where, f"{str(value)[:40]!r} is not a complex number") from None
+            raise InvalidInputError.of(
+                where, f"{str(value)[:40]!r} is not a complex number"
+            ) from None
     if not (math.isfinite(z.real) and math.isfinite(z.imag)):
         raise InvalidInputError.of(where, "must be finite")
     return z
@@ -236,12 +243,16 @@ def pair_modes(targets: Targets, modes: Sequence[Mode], strict: bool = False) ->
                     "cannot be paired: the model has no mode of that label (its labels: "
                     f"{', '.join(known)}); give mode shapes to pair by frequency and MAC",
                 )
-            cost[t] += np.array([0.0 if ml == label else _LABEL_MISMATCH_COST for ml in model_labels])
+            cost[t] += np.array(
+                [0.0 if ml == label else _LABEL_MISMATCH_COST for ml in model_labels]
+            )
     else:
         macs = np.array(
-            [[mac(shape, modes[i].shape[: len(SHAPE_COORDINATES)]) for i in candidates]
-             for shape in targets.shapes]
-        )  # fmt: skip
+            [
+                [mac(shape, modes[i].shape[: len(SHAPE_COORDINATES)]) for i in candidates]
+                for shape in targets.shapes
+            ]
+        )
         cost += 1.0 - macs
     rows, cols = linear_sum_assignment(cost)
     chosen = [0] * len(targets)
