@@ -9,7 +9,9 @@ VKDS's roll and left–right hop cannot be met together. :func:`paper_section` r
 
 from __future__ import annotations
 
+import concurrent.futures as cf
 import io
+import os
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -179,8 +181,16 @@ def paper_analysis(quick: bool = False, executor: Any = None) -> PaperAnalysis:
 
     ``quick``: one start per fit, in this process, and two trade-off points (for ``kds
     reproduce --quick``); else 16 starts for the VKDS fit and 4 for each of four trade-off
-    points, on ``executor`` (default: a process pool).
+    points, on ``executor`` (default: one process pool for all the fits).
     """
+    if quick or executor is not None:
+        return _paper_analysis(quick, executor)
+    # One pool for every fit: a process costs about a second to start (its imports).
+    with cf.ProcessPoolExecutor(os.cpu_count() or 1) as pool:
+        return _paper_analysis(quick, pool)
+
+
+def _paper_analysis(quick: bool, executor: Any) -> PaperAnalysis:
     workers = 1 if quick else None
     vcs = Vehicle.paper("conventional")
     vcs_fit = fit_modes(

@@ -88,6 +88,8 @@ def paper_section(quick: bool = False, executor: Any = None) -> Section:
     weakest = c.directions.iloc[:, -1]
     lead = weakest.abs().sort_values(ascending=False).index[:3]
     weak_text = ", ".join(f"{float(weakest[r]):+.2f} × ({r})" for r in lead)
+    if float(weakest[lead[0]]) * float(weakest[lead[1]]) < 0:
+        weak_text += f": the parameters can hardly move {lead[0]} against {lead[1]}"
     trade = a.tradeoff
     roll_only = trade[(trade["roll weight"] == 1.0) & (trade["hop-left-right weight"] < 1.0)]
     lr_only = trade[(trade["roll weight"] < 1.0) & (trade["hop-left-right weight"] == 1.0)]
