@@ -5,10 +5,24 @@
 >>> fit = fit_modes(kds.Vehicle.paper("conventional"), paper_targets("conventional"),
 ...                 free=["eta_f", "eta_r"], starts=2, workers=1)
 >>> fit.parameters["estimate"].round(3).tolist()
-[0.396, 0.592]
+[0.399, 0.594]
+
+The fit (:mod:`kds.identify.fit`), the targets and their pairing
+(:mod:`kds.identify.targets`), the paper's Table 1 and the analysis of why the model meets it
+where it does (:mod:`kds.identify.paper`) and its report section
+(:mod:`kds.identify.report`) each have their module.
 """
 
 from kds.identify.fit import DEFAULT_WEIGHTS, FitResult, fit_modes
+from kds.identify.paper import (
+    PAPER_TABLE1,
+    Conflict,
+    PaperAnalysis,
+    conflict,
+    identified_free,
+    paper_analysis,
+    paper_targets,
+)
 from kds.identify.targets import SHAPE_COORDINATES, Targets, mac, pair_modes, read_targets
 
 __all__ = [
@@ -20,4 +34,11 @@ __all__ = [
     "mac",
     "pair_modes",
     "read_targets",
+    "PAPER_TABLE1",
+    "Conflict",
+    "PaperAnalysis",
+    "conflict",
+    "identified_free",
+    "paper_analysis",
+    "paper_targets",
 ]
