@@ -87,6 +87,15 @@ def test_fishhook_and_ride_objectives_re_evaluate_bit_for_bit() -> None:
             "speed_kmh": 90,
             "weighting": "Wk",
         },
+        {
+            "kind": "ride",
+            "name": "side",
+            "method": "spectral",
+            "road_class": "C",
+            "speed_kmh": 90,
+            "weighting": "Wk",
+            "point": [0.0, 0.6],
+        },
     ]
     r = optimize(
         kds.Vehicle.paper(),
@@ -106,6 +115,21 @@ def test_fishhook_and_ride_objectives_re_evaluate_bit_for_bit() -> None:
         assert math.degrees(float(np.max(np.abs(run["roll"])))) == row["fishhook.peak_roll_deg"]
         spectral = kds.ride.rms_acceleration(v, "C", 90.0, "Wk").value
         assert spectral == row["ride.C.90.rms_Wk"]
+        side = kds.ride.rms_acceleration(v, "C", 90.0, "Wk", point=(0.0, 0.6)).value
+        assert side == row["side.C.90.rms_Wk"] and side != spectral
+
+
+def test_a_ride_point_is_checked() -> None:
+    from kds.study import Study
+
+    doc = {
+        "analysis": [{"kind": "ride", "road_class": "C", "speed_kmh": 90, "point": [0.0]}],
+    }
+    with pytest.raises(InvalidInputError, match="point"):
+        Study.from_dict(doc)
+    doc["analysis"][0]["point"] = [0.0, "side"]  # type: ignore[index]
+    with pytest.raises(InvalidInputError, match="point"):
+        Study.from_dict(doc)
 
 
 def test_constraints_are_honoured_and_the_preset_is_placed() -> None:

@@ -451,6 +451,8 @@ def _identify(args: argparse.Namespace) -> int:
 
     if args.out:
         _check_folder("--out", Path(args.out))
+    if args.suspension is None:  # the TOML's own vehicle, or the paper VKDS
+        args.suspension = Vehicle.from_toml(args.toml).suspension if args.toml else "kds"
     (vehicle,) = _vehicles(args)
     fit = fit_modes(
         vehicle, args.targets, args.free, starts=args.starts, workers=args.workers, seed=args.seed
@@ -493,7 +495,12 @@ def _add_identify(sub: Any) -> None:
         "another suspension (column 'suspension') are skipped",
     )
     ident.add_argument("--free", nargs="+", required=True, metavar="NAME", help="parameters to fit")
-    ident.add_argument("--suspension", choices=SUSPENSIONS, default="kds")
+    ident.add_argument(
+        "--suspension",
+        choices=SUSPENSIONS,
+        help="the vehicle (default: the --toml file's, else kds); target rows of the other "
+        "suspension are skipped",
+    )
     ident.add_argument("--toml", help="vehicle file to start from (default: the paper preset)")
     ident.add_argument("--starts", type=_count(1), default=16, help="starts (default 16)")
     ident.add_argument(
