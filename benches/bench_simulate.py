@@ -1,38 +1,190 @@
-"""Benchmark: the 8 s fishhook of the nonlinear paper VKDS.
+"""Benchmark of the nonlinear runs against the strongest baselines, timed in the same run.
 
-kds (Rust RK4, dt = 1e-4 s, 80 000 steps) against SciPy ``solve_ivp(method="RK45",
-rtol=1e-6)`` on a pure-NumPy implementation of the same right-hand side (below; checked
-against the Rust RHS first). Not a test: run it by hand::
+    python benches/bench_simulate.py [--repeat 5] [--batch 64] [--threads 2] [--slow]
 
-    python benches/bench_simulate.py [--repeat 5] [--skip-scipy]
+Rows (min and median of ``--repeat`` calls each, after one untimed call):
 
-It prints wall times, the ratio, steps per second and floating-point operations per step, so
-the distance to the machine's limit shows.
+1. The 8 s fishhook of the nonlinear paper VKDS, RK4 at dt = 1e-4 s (80 000 steps): kds
+   against a Numba ``@njit`` port of the same RHS and loop and a plain C port (gcc -O3
+   -march=native, no FMA contraction), both in ``benches/baselines/``. Their peak roll must
+   equal kds' to 1e-12 rad (asserted; the difference is printed).
+2. The same against SciPy's stiff solvers with the Numba RHS and its analytic Jacobian,
+   ``solve_ivp(method="Radau" | "LSODA", rtol=1e-6)`` split at the input's break points, each
+   row with its error in peak roll against a Richardson-extrapolated RK4 reference; and LSODA's
+   default trap: with SciPy's defaults it steps over the whole manoeuvre and reports success.
+3. ``--batch`` fishhooks with different parameters (P_0 × K_h,f on a grid) on ``--threads``
+   threads: ``kds.simulation.simulate_batch`` against a Numba ``prange`` batch and the C port
+   under OpenMP (results compared run by run).
+
+``--slow`` adds the old baseline, SciPy RK45 on a pure-NumPy RHS (minutes). The Numba and C rows
+are skipped with a message when numba (``pip install ".[bench]"``) or gcc is missing.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
 import time
 
 import numpy as np
+from _bench import c_baseline, header, load, numba_baseline, row, timed
 from scipy.integrate import solve_ivp
 
 import kds
 from kds import scenarios
 
-# Floating-point operations of one VKDS right-hand side, counted from rust/src/model.rs:
-# compressions 2 × 4 × 5, station forces 4 × 3, half-bars 4 × 5, cylinders 2 × 22 (force,
-# volumes, leak, two pressure rates), accumulators 2 × 6 + 2 powf (~20 flop each),
-# lines 4 × 6, body/wheel sums 4 × 9 + 1, accelerations 11.
-RHS_FLOPS = 40 + 12 + 20 + 44 + 12 + 40 + 24 + 37 + 11
-# RK4: 4 RHS, 3 stage updates (2 flop × 32) and the combination (6 flop × 32).
-STEP_FLOPS = 4 * RHS_FLOPS + 3 * 2 * 32 + 6 * 32
+DT = 1e-4
+SAMPLE_DT = 1e-3
+RTOL_STIFF = 1e-6
+#: How closely the ports must reproduce kds' peak roll (rad): they repeat its arithmetic.
+PEAK_ROLL_MATCH = 1e-12
+
+
+def peak_roll(roll: np.ndarray) -> float:
+    return float(np.max(np.abs(roll)))
+
+
+def port_inputs(
+    vehicles: list[kds.Vehicle], scenario: scenarios.Scenario
+) -> tuple[np.ndarray, ...]:
+    """Constants (runs × 48), the shared input times, values and slopes (runs × samples × 5)
+    and the initial states of the ports, from kds itself."""
+    from baselines.model_constants import pack, signal_arrays
+
+    signals = [signal_arrays(*scenario.inputs(v, dt=DT)) for v in vehicles]
+    times = signals[0][0]
+    if any(s[0].shape != times.shape or np.any(s[0] != times) for s in signals):
+        raise ValueError("the batch's inputs need one time grid")
+    return (
+        np.array([pack(v) for v in vehicles]),
+        times,
+        np.array([s[1] for s in signals]),
+        np.array([s[2] for s in signals]),
+        np.array([v.equilibrium() for v in vehicles]),
+    )
+
+
+def fishhook_rows(vehicle: kds.Vehicle, scenario: scenarios.Scenario, repeat: int) -> None:
+    from baselines.model_constants import fixed_step_grid
+
+    print(f"\n1. 8 s fishhook, nonlinear VKDS, RK4 dt = {DT:g} s")
+    kds_run = timed(lambda: vehicle.simulate(scenario, dt=DT), repeat)
+    result = kds_run.result
+    steps = result.stats["steps"]
+    kds_peak = peak_roll(result["roll"])
+    print(
+        f"  kds: {kds_run} ({kds_run.best / steps * 1e9:.0f} ns/step), peak roll "
+        f"{kds_peak:.15f} rad"
+    )
+    c, times, values, slopes, x0 = port_inputs([vehicle], scenario)
+    steps, stride = fixed_step_grid(scenario.duration, DT, SAMPLE_DT)
+    out = np.empty((steps // stride + 1, x0.shape[1]))
+    ports = []
+    nm = numba_baseline()
+    if nm is not None:
+        ports.append(("Numba @njit RK4", nm.rk4_run))
+    cm = c_baseline()
+    if cm is not None:
+        ports.append(("C RK4 (gcc -O3 -march=native)", cm.rk4_run))
+    for name, run in ports:
+        t = timed(
+            lambda run=run: run(c[0], times, values[0], slopes[0], DT, steps, stride, x0[0], out),
+            repeat,
+        )
+        diff = abs(peak_roll(out[:, 2]) - kds_peak)
+        assert diff <= PEAK_ROLL_MATCH, f"{name}: peak roll differs from kds' by {diff:.1e} rad"
+        row(
+            "fishhook RK4",
+            kds_run,
+            name,
+            t,
+            f"{t.best / steps * 1e9:.0f} ns/step; |peak roll - kds| = {diff:.1e} rad, "
+            f"max |roll - kds| over the run {np.max(np.abs(out[:, 2] - result['roll'])):.1e}",
+        )
+
+
+def stiff_rows(vehicle: kds.Vehicle, repeat: int) -> None:
+    print(f"\n2. the same fishhook: kds RK4 against SciPy's stiff solvers at rtol {RTOL_STIFF:g}")
+    if numba_baseline() is None:
+        return
+    from baselines import work_precision as wp
+
+    case = wp.fishhook_case(vehicle)
+    ref = wp.reference(case, "richardson", 5e-5)
+    print(
+        f"  reference: Numba RK4 at dt 5e-5 and 2.5e-5, Richardson-extrapolated "
+        f"({case.reference_seconds:.1f} s): peak roll {ref[0]:.15f} rad"
+    )
+    kds_run = timed(lambda: vehicle.simulate(case.scenario, dt=DT), repeat)
+    kds_err = abs(peak_roll(kds_run.result["roll"]) - ref[0]) / ref[0]
+    print(f"  kds RK4 dt {DT:g}: {kds_run}, peak roll error {kds_err:.1e} (relative)")
+    for method in ("Radau", "LSODA"):
+        t = timed(lambda method=method: wp.scipy_run(case, method, RTOL_STIFF), repeat)
+        states, nfev, ok = t.result
+        err = case.errors(states)[0] if ok else float("nan")
+        row(
+            f"fishhook at ~{RTOL_STIFF:g}",
+            kds_run,
+            f"SciPy {method} (Numba RHS + Jacobian, rtol {RTOL_STIFF:g})",
+            t,
+            f"{nfev} RHS evaluations, peak roll error {err:.1e}, success {ok}",
+        )
+    trap = wp.lsoda_default_trap(case)
+    print(
+        "  LSODA's default trap: solve_ivp(method='LSODA') with its defaults (rtol 1e-3, no "
+        f"max_step, one span 0-8 s) reports success={trap['success']} after "
+        f"{trap['rhs_evaluations']} RHS evaluations with a peak roll of {trap['peak_roll']:.3g} "
+        f"rad (the true one: {ref[0]:.4f} rad): from rest its error estimate is zero and its "
+        "step grows past the whole manoeuvre"
+    )
+
+
+def batch_vehicles(n: int) -> list[kds.Vehicle]:
+    """n paper VKDS with P_0 and K_h,f on a grid (20 % above the precharge to 55 bar; 12–24 kN m
+    /rad), all stable at dt = 1e-4 s."""
+    side = int(np.ceil(np.sqrt(n)))
+    grid = [(p, k) for p in np.linspace(25e5, 55e5, side) for k in np.linspace(12e3, 24e3, side)]
+    return [kds.Vehicle.paper().replace(P_0=p, K_h_f=k) for p, k in grid[:n]]
+
+
+def batch_rows(n: int, threads: int, repeat: int) -> None:
+    from baselines.model_constants import fixed_step_grid
+
+    print(f"\n3. {n} fishhooks with different parameters (P_0 x K_h_f), {threads} threads")
+    scenario = scenarios.fishhook()
+    vehicles = batch_vehicles(n)
+    pairs = [(v, scenario) for v in vehicles]
+    kds_run = timed(lambda: kds.simulation.simulate_batch(pairs, dt=DT, threads=threads), repeat)
+    kds_peaks = np.array([peak_roll(r["roll"]) for r in kds_run.result])
+    print(f"  kds simulate_batch: {kds_run}; peak roll {kds_peaks.min():.4f}-{kds_peaks.max():.4f}")
+    c, times, values, slopes, x0 = port_inputs(vehicles, scenario)
+    steps, stride = fixed_step_grid(scenario.duration, DT, SAMPLE_DT)
+    out = np.empty((n, steps // stride + 1, x0.shape[1]))
+    nm = numba_baseline()
+    cm = c_baseline()
+    ports = []
+    if nm is not None:
+        ports.append(
+            (
+                f"Numba prange ({threads} threads)",
+                lambda: nm.rk4_batch(c, times, values, slopes, DT, steps, stride, x0, out),
+            )
+        )
+    if cm is not None:
+        ports.append(
+            (
+                f"C OpenMP ({threads} threads)",
+                lambda: cm.rk4_batch(c, times, values, slopes, DT, steps, stride, x0, out, threads),
+            )
+        )
+    for name, run in ports:
+        t = timed(run, repeat)
+        diff = float(np.max(np.abs(np.max(np.abs(out[:, :, 2]), axis=1) - kds_peaks)))
+        assert diff <= PEAK_ROLL_MATCH, f"{name}: a peak roll differs from kds' by {diff:.1e} rad"
+        row(f"{n} fishhooks", kds_run, name, t, f"max |peak roll - kds| {diff:.1e} rad")
 
 
 def numpy_rhs(vehicle: kds.Vehicle):
-    """The VKDS right-hand side of MODEL.md §2–3 in NumPy (state as in kds)."""
+    """The VKDS right-hand side of MODEL.md §2–3 in NumPy (the old, slowest baseline)."""
     p = vehicle.params
     hc = vehicle.hydraulic_constants()
     sx = np.array([p["a"], p["a"], -p["b"], -p["b"]])
@@ -40,18 +192,8 @@ def numpy_rhs(vehicle: kds.Vehicle):
     ks = np.array([p["k_sf"], p["k_sf"], p["k_sr"], p["k_sr"]])
     cs = np.array([p["c_sf"], p["c_sf"], p["c_sr"], p["c_sr"]])
     kh = np.array([p["K_h_f"], p["K_h_f"], p["K_h_r"], p["K_h_r"]])
-    inv_m = 1.0 / np.array(
-        [
-            p["m_s"],
-            p["I_theta"],
-            p["I_phi"],
-            p["m_uf"],
-            p["m_uf"],
-            p["m_ur"],
-            p["m_ur"],
-            *[p["I_bar"]] * 4,
-        ]
-    )
+    masses = [p["m_s"], p["I_theta"], p["I_phi"], p["m_uf"], p["m_uf"], p["m_ur"], p["m_ur"]]
+    inv_m = 1.0 / np.array(masses + [p["I_bar"]] * 4)
     l1, l2, kt = p["l_1"], p["l_2"], p["k_t"]
     at, ab, vc0, e = hc["area_top"], hc["area_bottom"], p["V_c0"], p["E"]
     p0, n, vg0 = p["P_0"], p["n"], hc["gas_volume"]
@@ -90,82 +232,50 @@ def numpy_rhs(vehicle: kds.Vehicle):
     return rhs
 
 
-def check_rhs(vehicle: kds.Vehicle, rhs) -> float:
-    rng = np.random.default_rng(1)
-    worst = 0.0
-    for _ in range(20):
-        x = vehicle.equilibrium() + np.concatenate(
-            [rng.normal(0, 1e-2, 22), rng.normal(0, 2e5, 6), rng.normal(0, 1e-4, 4)]
-        )
-        u = np.concatenate([rng.normal(0, 1e-2, 4), rng.normal(0, 3e3, 1)])
-        ref = vehicle.rhs(x, u)
-        worst = max(
-            worst,
-            float(
-                np.max(
-                    np.abs(rhs(x, u) - ref) / (np.abs(ref) + 1e-300 + np.max(np.abs(ref)) * 1e-12)
-                )
-            ),
-        )
-    return worst
+def slow_rows(vehicle: kds.Vehicle, scenario: scenarios.Scenario) -> None:
+    print("\n--slow: SciPy RK45 (rtol 1e-6) on a pure-NumPy RHS, one run")
+    rhs = numpy_rhs(vehicle)
+    t_in, u_in = scenario.inputs(vehicle)
+    r = vehicle.simulate(scenario, dt=DT)
+
+    def f(t: float, x: np.ndarray) -> np.ndarray:
+        return rhs(x, np.array([np.interp(t, t_in, u_in[:, k]) for k in range(5)]))
+
+    from baselines.work_precision import default_atol
+
+    t0 = time.perf_counter()
+    sol = solve_ivp(
+        f,
+        (0.0, scenario.duration),
+        vehicle.equilibrium(),
+        method="RK45",
+        rtol=1e-6,
+        atol=default_atol(vehicle, 1e-6),
+        t_eval=r.t,
+    )
+    wall = time.perf_counter() - t0
+    print(
+        f"  SciPy RK45 on NumPy: {wall:.1f} s, {sol.nfev} RHS evaluations, max |roll - kds| "
+        f"{np.max(np.abs(sol.y[2] - r['roll'])):.1e} rad"
+    )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--skip-scipy", action="store_true")
+    ap.add_argument("--repeat", type=int, default=5, help="timed calls per row (>= 5)")
+    ap.add_argument("--batch", type=int, default=64, help="runs in the batch row")
+    ap.add_argument("--threads", type=int, default=2, help="threads of the batch row")
+    ap.add_argument("--slow", action="store_true", help="add SciPy RK45 on a NumPy RHS")
     args = ap.parse_args()
-
+    header("bench_simulate: nonlinear runs, kds against the strongest baselines")
     vehicle = kds.Vehicle.paper()
-    scen = scenarios.fishhook()
-    rhs = numpy_rhs(vehicle)
-    err = check_rhs(vehicle, rhs)
-    print(f"NumPy RHS vs Rust RHS: max relative difference {err:.1e} over 20 random states")
-    assert err < 1e-9
-
-    vehicle.simulate(scen)  # warm-up
-    times = []
-    for _ in range(args.repeat):
-        t0 = time.perf_counter()
-        r = vehicle.simulate(scen, dt=1e-4)
-        times.append(time.perf_counter() - t0)
-    best = min(times)
-    steps = r.stats["steps"]
-    print(
-        f"kds   RK4 dt=1e-4 s: {steps} steps, best {best * 1e3:.1f} ms of {args.repeat} "
-        f"(median {np.median(times) * 1e3:.1f} ms), {steps / best:.3g} steps/s, "
-        f"{r.stats['rhs_evaluations']} RHS evaluations"
-    )
-    print(
-        f"      ~{STEP_FLOPS} flop per RK4 step ({RHS_FLOPS} per RHS): "
-        f"{STEP_FLOPS * steps / best / 1e9:.2f} GFLOP/s achieved"
-    )
-    print(f"      (host: {os.cpu_count()} logical CPUs, load average {os.getloadavg()[0]:.1f})")
-    if args.skip_scipy:
-        return
-
-    t_in, u_in = scen.inputs(vehicle)
-    nq = 11
-    atol = np.concatenate(
-        [np.full(nq, 1e-8), np.full(nq, 1e-7), np.full(6, 1e-1), np.full(4, 1e-11)]
-    )
-
-    def f(t: float, x: np.ndarray) -> np.ndarray:
-        u = np.array([np.interp(t, t_in, u_in[:, k]) for k in range(5)])
-        return rhs(x, u)
-
-    t0 = time.perf_counter()
-    sol = solve_ivp(
-        f, (0.0, 8.0), vehicle.equilibrium(), method="RK45", rtol=1e-6, atol=atol, t_eval=r.t
-    )
-    t_scipy = time.perf_counter() - t0
-    diff = np.max(np.abs(sol.y[2] - r["roll"]))
-    print(
-        f"SciPy solve_ivp RK45 rtol=1e-6 (kds' default atol per state): {t_scipy:.2f} s, "
-        f"{sol.nfev} RHS evaluations, {sol.t.size} outputs; max |roll difference| to kds "
-        f"{diff:.1e} rad of {np.max(np.abs(r['roll'])):.3f}"
-    )
-    print(f"ratio SciPy / kds: {t_scipy / best:.0f}x")
+    scenario = scenarios.fishhook()
+    fishhook_rows(vehicle, scenario, args.repeat)
+    stiff_rows(vehicle, args.repeat)
+    batch_rows(args.batch, args.threads, args.repeat)
+    if args.slow:
+        slow_rows(vehicle, scenario)
+    print(f"\n{load()} at the end")
 
 
 if __name__ == "__main__":

@@ -124,9 +124,9 @@ def _hydraulic_rhs(c: np.ndarray, x: np.ndarray, force: np.ndarray, dx: np.ndarr
     for j in range(4):
         flow = x[h + 6 + j]
         drop = x[h + j] - x[h + 4 + j % 2]
-        dx[h + 6 + j] = (
-            drop - c[RESISTANCE] * flow - c[QUADRATIC_LOSS] * flow * abs(flow)
-        ) * c[INV_INERTANCE]
+        dx[h + 6 + j] = (drop - c[RESISTANCE] * flow - c[QUADRATIC_LOSS] * flow * abs(flow)) * c[
+            INV_INERTANCE
+        ]
 
 
 @njit(cache=True)

@@ -26,7 +26,9 @@ GAUSS_LEGENDRE_NODES = 8
 GROUP = 8
 
 
-def spectral_nodes(speed_kmh: float, band: tuple[float, float] = road.BAND) -> tuple[np.ndarray, ...]:
+def spectral_nodes(
+    speed_kmh: float, band: tuple[float, float] = road.BAND
+) -> tuple[np.ndarray, ...]:
     """Frequencies (Hz) and weights of kds' spectral integral ∫ S(f) df = ∫ S(e^u) e^u du."""
     v = speed_kmh / 3.6
     u_lo, u_hi = np.log(band[0] * v), np.log(band[1] * v)

@@ -9,9 +9,9 @@ the road synthesized by kds itself).
 The metrics are those of kds' channels: the peak of |roll| (``r["roll"]``) and the RMS of an
 acceleration (the RHS at each sample): the body's vertical ``r["bounce_acc"]`` on the road,
 ``r["roll_acc"]`` in the fishhook (whose bounce is zero by symmetry), over the samples of a run
-every ``SAMPLE_DT`` (1 ms); :meth:`Case.kds_metrics` takes them from a kds result. Errors are relative to the reference. A SciPy solver
-never steps across an input sample: with few samples (a manoeuvre) the run is split at them;
-with many (a road) ``max_step`` is the sample spacing. :func:`lsoda_default_trap` shows why.
+every ``SAMPLE_DT`` (1 ms); :meth:`Case.kds_metrics` takes them from a kds result. Errors are
+relative to the reference. A SciPy solver never steps across an input sample: with few samples
+(a manoeuvre) the run is split at them; with many (a road) ``max_step`` is the sample spacing. :func:`lsoda_default_trap` shows why.
 
 Needs Numba (``pip install ".[bench]"``).
 """
