@@ -118,7 +118,10 @@ def stiff_rows(vehicle: kds.Vehicle, repeat: int) -> None:
     kds_err = abs(peak_roll(kds_run.result["roll"]) - ref[0]) / ref[0]
     print(f"  kds RK4 dt {DT:g}: {kds_run}, peak roll error {kds_err:.1e} (relative)")
     for method in ("Radau", "LSODA"):
-        t = timed(lambda method=method: wp.scipy_run(case, method, RTOL_STIFF), repeat)
+        # No warm-up call: Case.of compiled the Numba functions.
+        t = timed(
+            lambda method=method: wp.scipy_run(case, method, RTOL_STIFF), repeat, warmup=False
+        )
         states, nfev, ok = t.result
         err = case.errors(states)[0] if ok else float("nan")
         row(

@@ -11,16 +11,16 @@ acceleration (the RHS at each sample): the body's vertical ``r["bounce_acc"]`` o
 ``r["roll_acc"]`` in the fishhook (whose bounce is zero by symmetry), over the samples of a run
 every ``SAMPLE_DT`` (1 ms); :meth:`Case.kds_metrics` takes them from a kds result. Errors are
 relative to the reference. A SciPy solver never steps across an input sample: with few samples
-(a manoeuvre) the run is split at them; with many (a road) ``max_step`` is the sample spacing. :func:`lsoda_default_trap` shows why.
+(a manoeuvre) the run is split at them; with many (a road) ``max_step`` is the sample spacing.
+:func:`lsoda_default_trap` shows why.
 
 Needs Numba (``pip install ".[bench]"``).
 """
 
 from __future__ import annotations
 
-import statistics
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,6 +31,7 @@ from kds import road, scenarios
 
 from . import numba_model as nm
 from .model_constants import fixed_step_grid, pack, signal_arrays
+from .timing import Timing, timed
 
 SAMPLE_DT = 1e-3
 #: Inputs with at most this many samples are integrated segment by segment by SciPy.
@@ -218,15 +219,6 @@ def numba_rk4_states(case: Case, dt: float) -> np.ndarray:
     return out
 
 
-def _timed(fn: Callable[[], object], repeat: int) -> tuple[float, float, object]:
-    times, result = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        result = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), statistics.median(times), result
-
-
 def numba_rk4_rows(case: Case, dts: Sequence[float], repeat: int = 5) -> list[dict[str, object]]:
     """Rows of the Numba RK4 at each step (wall time: min and median of ``repeat`` runs)."""
     times, values, slopes = case.signal
@@ -235,27 +227,27 @@ def numba_rk4_rows(case: Case, dts: Sequence[float], repeat: int = 5) -> list[di
     for dt in dts:
         steps, stride = fixed_step_grid(case.t_end, dt, SAMPLE_DT)
         out = np.empty((steps // stride + 1, x0.size))
-        nm.rk4_run(case.constants, times, values, slopes, dt, 1, 1, x0, out)  # compile
-        best, median, _ = _timed(
+        t = timed(
             lambda dt=dt, steps=steps, stride=stride, out=out: nm.rk4_run(
                 case.constants, times, values, slopes, dt, steps, stride, x0, out
             ),
             repeat,
+            warmup=False,  # compiled by Case.of
         )
-        rows.append(_row(case, "Numba RK4", f"dt={dt:g}", out, best, median, 4 * steps))
+        rows.append(_row(case, "Numba RK4", f"dt={dt:g}", out, t, 4 * steps))
     return rows
 
 
 def scipy_rows(
-    case: Case, method: str, rtols: Sequence[float], repeat: int = 3
+    case: Case, method: str, rtols: Sequence[float], repeat: int = 5
 ) -> list[dict[str, object]]:
     """Rows of ``solve_ivp(method)`` with the Numba RHS (and Jacobian) at each rtol."""
     rows = []
     for rtol in rtols:
-        best, median, result = _timed(lambda rtol=rtol: scipy_run(case, method, rtol), repeat)
-        states, nfev, ok = result  # type: ignore[misc]
+        t = timed(lambda rtol=rtol: scipy_run(case, method, rtol), repeat, warmup=False)
+        states, nfev, ok = t.result
         label = f"SciPy {method} (Numba RHS{' + Jacobian' if method != 'DOP853' else ''})"
-        rows.append(_row(case, label, f"rtol={rtol:g}", states, best, median, nfev, ok))
+        rows.append(_row(case, label, f"rtol={rtol:g}", states, t, nfev, ok))
     return rows
 
 
@@ -264,8 +256,7 @@ def _row(
     method: str,
     setting: str,
     states: np.ndarray,
-    best: float,
-    median: float,
+    timing: Timing,
     rhs_evaluations: int,
     success: bool = True,
 ) -> dict[str, object]:
@@ -276,8 +267,9 @@ def _row(
         "setting": setting,
         "peak_roll_error": roll_err,
         "rms_acc_error": acc_err,
-        "wall_s": best,
-        "wall_median_s": median,
+        "wall_s": timing.best,
+        "wall_median_s": timing.median,
+        "repeats": timing.repeat,
         "rhs_evaluations": rhs_evaluations,
     }
 
