@@ -1,18 +1,17 @@
-"""Ride-comfort benchmark: kds against the baselines a user would otherwise write.
+"""Ride-comfort benchmark: kds against the strongest baselines, timed in the same run.
 
-    python benches/bench_ride.py [--seeds 1000] [--duration 10] [--baseline-seeds 3] [--threads N]
+    python benches/bench_ride.py [--repeat 5] [--seeds 1000] [--threads N] [--slow]
 
 Case: linear VKDS (32 states), ISO 8608 class C, 90 km/h, Wk-weighted RMS vertical
-acceleration at the CG.
+acceleration at the CG. Rows (min and median of ``--repeat`` calls, after one untimed call):
 
-- kds time method: ``seeds`` × ``duration`` s (+ 2 s warm-up) Monte Carlo, dt = 2 ms, exact FOH
-  discretization with the Wk filter appended, seeds in a rayon pool of ``--threads`` threads
-  (default: RAYON_NUM_THREADS or all cores).
-- baseline: ``scipy.signal.lsim`` (FOH) of the same 32-state model on the same wheel inputs
-  plus ``scipy.signal.sosfilt`` of the bilinear Wk, for a few seeds, extrapolated.
-- kds spectral method vs a NumPy loop of dense complex solves on 2000 log-spaced frequencies.
-
-Not a test: prints timings and ratios. Targets: time method < 10 s, spectral < 50 ms.
+1. Spectral (exact) RMS: ``kds.ride.rms_acceleration`` against NumPy: one
+   ``numpy.linalg.eig(A)``, then modal superposition of the four wheel responses at the same
+   frequency nodes kds integrates on (``benches/baselines/numpy_freq.py``); values compared.
+2. Monte Carlo: ``--seeds`` seeds × 10 s (+ 2 s warm-up) at dt = 2 ms, in a pool of
+   ``--threads`` threads (default: RAYON_NUM_THREADS or every core). No baseline in the default
+   run; ``--slow`` adds ``scipy.signal.lsim`` + ``sosfilt`` on a few seeds, extrapolated, and
+   10 000 seeds of kds.
 """
 
 from __future__ import annotations
@@ -22,112 +21,104 @@ import os
 import time
 
 import numpy as np
+from _bench import Timing, header, load, row, timed
+from baselines import numpy_freq as nf
 from scipy.signal import lsim, sosfilt
 
 import kds
 from kds import ride, road
 
+ROAD_CLASS, SPEED_KMH, WEIGHTING = "C", 90.0, "Wk"
+#: Agreement of the NumPy spectral RMS with kds' (relative; both integrate the same nodes).
+SPECTRAL_MATCH = 1e-9
 
-def best_of(fn, repeat: int) -> float:
-    best = float("inf")
-    for _ in range(repeat):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+
+def spectral_rows(vehicle: kds.Vehicle, repeat: int) -> None:
+    print(f"\n1. spectral RMS, class {ROAD_CLASS}, {SPEED_KMH:g} km/h, {WEIGHTING}")
+    linear = nf.LinearVehicle.of(vehicle)
+    nodes = nf.spectral_nodes(SPEED_KMH)[0].size
+    k = timed(lambda: ride.rms_acceleration(vehicle, ROAD_CLASS, SPEED_KMH, WEIGHTING), repeat)
+    base = timed(lambda: nf.spectral_rms(linear, ROAD_CLASS, SPEED_KMH, WEIGHTING), repeat)
+    value = k.result.value
+    diff = abs(base.result - value) / value
+    assert diff <= SPECTRAL_MATCH, f"NumPy spectral RMS differs from kds' by {diff:.1e}"
+    row(
+        "spectral ride RMS",
+        k,
+        f"NumPy eig + modal superposition ({nodes} nodes)",
+        base,
+        f"RMS {value:.6f} m/s^2, relative difference {diff:.1e}",
+    )
+
+
+def monte_carlo_rows(
+    vehicle: kds.Vehicle, seeds: list[int], threads: int | None, repeat: int
+) -> dict[int, Timing]:
+    print(
+        f"\n2. Monte-Carlo RMS, {ride.DEFAULT_DURATION:g} s (+ {ride.DEFAULT_WARMUP:g} s warm-up) "
+        f"per seed, dt = {ride.DEFAULT_DT:g} s, threads: "
+        f"{threads or os.environ.get('RAYON_NUM_THREADS', f'all ({os.cpu_count()})')}"
+    )
+    exact = ride.rms_acceleration(vehicle, ROAD_CLASS, SPEED_KMH, WEIGHTING).value
+    out = {}
+    for n in seeds:
+        t = timed(
+            lambda n=n: ride.rms_acceleration(
+                vehicle, ROAD_CLASS, SPEED_KMH, WEIGHTING, "time", seeds=n, threads=threads
+            ),
+            repeat if n <= 1000 else 1,
+            warmup=n <= 1000,
+        )
+        mc = t.result
+        print(
+            f"  kds {n} seeds: {t} ({t.best / n * 1e3:.2f} ms/seed); RMS {mc.value:.4f} "
+            f"[{mc.ci_low:.4f}, {mc.ci_high:.4f}] m/s^2, spectral {exact:.4f}"
+        )
+        out[n] = t
+    return out
+
+
+def lsim_rows(vehicle: kds.Vehicle, kds_runs: dict[int, Timing], baseline_seeds: int) -> None:
+    print(f"\n--slow: scipy.signal.lsim (FOH) + sosfilt, {baseline_seeds} seeds, extrapolated")
+    lin = vehicle.linearize()
+    nq = lin.M.shape[0]
+    dt, warm, duration = ride.DEFAULT_DT, ride.DEFAULT_WARMUP, ride.DEFAULT_DURATION
+    c, d = lin.A[nq][None, :], lin.B[nq, :4][None, :]
+    sos = ride.weighting_sos(WEIGHTING, 1 / dt)
+    spent, values = 0.0, []
+    for seed in range(baseline_seeds):
+        inputs = road.wheel_inputs(vehicle, ROAD_CLASS, SPEED_KMH, duration + warm, dt, seed)
+        t0 = time.perf_counter()
+        _, y, _ = lsim((lin.A, lin.B[:, :4], c, d), inputs.z, inputs.t, interp=True)
+        weighted = sosfilt(sos, y)
+        spent += time.perf_counter() - t0
+        values.append(float(np.sqrt(np.mean(weighted[round(warm / dt) :] ** 2))))
+    per_seed = spent / baseline_seeds
+    for n, t in kds_runs.items():
+        print(
+            f"  {n} seeds: kds {t.best:.2f} s | lsim + sosfilt {per_seed * 1e3:.1f} ms/seed "
+            f"(road synthesis not counted) x {n} = {per_seed * n:.1f} s | kds / baseline "
+            f"{t.best / (per_seed * n):.3f}"
+        )
+    print(f"  RMS of the baseline's seeds: {np.round(values, 4).tolist()}")
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
-    ap.add_argument("--seeds", type=int, default=1000)
-    ap.add_argument("--duration", type=float, default=10.0)
-    ap.add_argument("--baseline-seeds", type=int, default=3)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5, help="timed calls per row (>= 5)")
+    ap.add_argument("--seeds", type=int, default=1000, help="Monte-Carlo seeds")
     ap.add_argument("--threads", type=int, default=None, help="threads of the Monte Carlo")
+    ap.add_argument("--slow", action="store_true", help="add 10 000 seeds and lsim")
+    ap.add_argument("--baseline-seeds", type=int, default=3, help="seeds of the lsim row")
     args = ap.parse_args()
-
-    veh = kds.Vehicle.paper("kds")
-    speed, cls, dt, warm = 90.0, "C", ride.DEFAULT_DT, ride.DEFAULT_WARMUP
-    threads = args.threads or os.environ.get("RAYON_NUM_THREADS", f"all ({os.cpu_count()})")
-    print(
-        f"VKDS ({veh.n_states} states), class {cls}, {speed} km/h, Wk, dt = {dt} s, "
-        f"threads: {threads}"
-    )
-
-    # --- time domain -------------------------------------------------------------------
-    ride.rms_acceleration(
-        veh, cls, speed, "Wk", "time", seeds=2, duration=1.0, threads=args.threads
-    )  # warm caches
-    t0, c0 = time.perf_counter(), time.process_time()
-    mc = ride.rms_acceleration(
-        veh,
-        cls,
-        speed,
-        "Wk",
-        "time",
-        seeds=args.seeds,
-        duration=args.duration,
-        threads=args.threads,
-    )
-    t_kds, cpu_kds = time.perf_counter() - t0, time.process_time() - c0
-    exact = ride.rms_acceleration(veh, cls, speed, "Wk").value
-    print(
-        f"kds time method: {args.seeds} seeds x {args.duration} s: {t_kds:.2f} s "
-        f"wall ({cpu_kds:.2f} s CPU, {t_kds / args.seeds * 1e3:.2f} ms/seed); RMS {mc.value:.4f} "
-        f"[{mc.ci_low:.4f}, {mc.ci_high:.4f}] m/s^2, spectral {exact:.4f}"
-    )
-
-    lin = veh.linearize()
-    nq = 11
-    c = lin.A[nq][None, :]
-    d = lin.B[nq, :4][None, :]
-    sos = ride.weighting_sos("Wk", 1 / dt)
-    n_steps = round((args.duration + warm) / dt) + 1
-    t_base, rms_base = 0.0, []
-    for seed in range(args.baseline_seeds):
-        inputs = road.wheel_inputs(veh, cls, speed, args.duration + warm, dt, seed)
-        t = time.perf_counter()
-        _, y, _ = lsim((lin.A, lin.B[:, :4], c, d), inputs.z, inputs.t, interp=True)
-        yw = sosfilt(sos, y)
-        t_base += time.perf_counter() - t
-        rms_base.append(np.sqrt(np.mean(yw[round(warm / dt) :] ** 2)))
-    per_seed = t_base / args.baseline_seeds
-    t_base_all = per_seed * args.seeds
-    print(
-        f"baseline scipy.signal.lsim + sosfilt: {per_seed * 1e3:.1f} ms/seed ({n_steps} steps), "
-        f"extrapolated to {args.seeds} seeds: {t_base_all:.1f} s; RMS of its seeds "
-        f"{np.round(rms_base, 4).tolist()}"
-    )
-    print(f"  ratio lsim / kds time method: {t_base_all / t_kds:.1f}x (wall clock)")
-    print(
-        f"  (load average now: {', '.join(f'{x:.1f}' for x in os.getloadavg())}; other work on the "
-        "machine inflates the wall clock)"
-    )
-
-    # --- spectral ------------------------------------------------------------------------
-    t_spec = best_of(lambda: ride.rms_acceleration(veh, cls, speed, "Wk"), 7)
-    v = speed / 3.6
-    spec = road.spectrum(cls)
-    f = np.geomspace(0.011 * v, 2.83 * v, 2000)
-    eye = np.eye(lin.n_states)
-    b4 = lin.B[:, :4]
-
-    def numpy_spectral() -> float:
-        w2 = np.abs(ride.weighting("Wk", f)) ** 2
-        out = np.empty_like(f)
-        for i, fi in enumerate(f):
-            s = 2j * np.pi * fi
-            h = (c @ np.linalg.solve(s * eye - lin.A, b4))[0] + d[0]
-            e = np.exp(-s * (veh.a + veh.b) / v)
-            hl, hr = h[0] + h[2] * e, h[1] + h[3] * e
-            out[i] = abs(hl) ** 2 + abs(hr) ** 2
-        return float(np.sqrt(np.trapezoid(w2 * spec(f / v) / v * out, f)))
-
-    t_np = best_of(numpy_spectral, 2)
-    print(
-        f"kds spectral method: {t_spec * 1e3:.1f} ms (RMS {exact:.5f}); NumPy dense-solve loop "
-        f"(2000 frequencies): {t_np * 1e3:.0f} ms (RMS {numpy_spectral():.5f}); "
-        f"ratio {t_np / t_spec:.1f}x"
-    )
+    header("bench_ride: ride comfort, kds against the strongest baselines")
+    vehicle = kds.Vehicle.paper("kds")
+    spectral_rows(vehicle, max(args.repeat, 10))
+    seeds = [args.seeds] + ([10_000] if args.slow and args.seeds != 10_000 else [])
+    runs = monte_carlo_rows(vehicle, seeds, args.threads, args.repeat)
+    if args.slow:
+        lsim_rows(vehicle, runs, args.baseline_seeds)
+    print(f"\n{load()} at the end")
 
 
 if __name__ == "__main__":

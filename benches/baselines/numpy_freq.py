@@ -72,7 +72,9 @@ def spectral_rms(
     b_modal = np.linalg.solve(vecs, b)
     f, weights = spectral_nodes(speed_kmh)
     s = 2j * np.pi * f
-    h = (1.0 / (s[:, None] - lam[None, :])) @ (c_modal[:, None] * b_modal) + d[None, :]
+    # einsum, not BLAS: a threaded zgemm this small costs more in wake-ups than in work.
+    h = np.einsum("fk,kj->fj", 1.0 / (s[:, None] - lam[None, :]), c_modal[:, None] * b_modal)
+    h += d[None, :]
     v = speed_kmh / 3.6
     delay = np.exp(-s * vehicle.wheelbase / v)
     h_left, h_right = h[:, 0] + h[:, 2] * delay, h[:, 1] + h[:, 3] * delay
