@@ -9,9 +9,11 @@ acceleration at the CG. Rows (min and median of ``--repeat`` calls, after one un
    ``numpy.linalg.eig(A)``, then modal superposition of the four wheel responses at the same
    frequency nodes kds integrates on (``benches/baselines/numpy_freq.py``); values compared.
 2. Monte Carlo: ``--seeds`` seeds × 10 s (+ 2 s warm-up) at dt = 2 ms, in a pool of
-   ``--threads`` threads (default: RAYON_NUM_THREADS or every core). No baseline in the default
-   run; ``--slow`` adds ``scipy.signal.lsim`` + ``sosfilt`` on a few seeds, extrapolated, and
-   10 000 seeds of kds.
+   ``--threads`` threads (default: RAYON_NUM_THREADS or every core), against NumPy FFT roads and
+   the exact FOH step in a Numba ``prange`` over seeds with the bilinear Wk in the loop
+   (``benches/baselines/numba_ride.py``; its roads are other random draws, so the RMS agrees
+   within the interval, not digit for digit). ``--slow`` adds 10 000 seeds and
+   ``scipy.signal.lsim`` + ``sosfilt`` on a few seeds, extrapolated.
 """
 
 from __future__ import annotations
@@ -19,9 +21,10 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from types import ModuleType
 
 import numpy as np
-from _bench import Timing, header, load, row, timed
+from _bench import Timing, header, load, numba_baseline, row, timed
 from baselines import numpy_freq as nf
 from scipy.signal import lsim, sosfilt
 
@@ -60,22 +63,45 @@ def monte_carlo_rows(
         f"{threads or os.environ.get('RAYON_NUM_THREADS', f'all ({os.cpu_count()})')}"
     )
     exact = ride.rms_acceleration(vehicle, ROAD_CLASS, SPEED_KMH, WEIGHTING).value
+    numba_ride = numba_ride_baseline()
     out = {}
     for n in seeds:
+        runs = repeat if n <= 1000 else 1
         t = timed(
             lambda n=n: ride.rms_acceleration(
                 vehicle, ROAD_CLASS, SPEED_KMH, WEIGHTING, "time", seeds=n, threads=threads
             ),
-            repeat if n <= 1000 else 1,
+            runs,
             warmup=n <= 1000,
         )
         mc = t.result
-        print(
-            f"  kds {n} seeds: {t} ({t.best / n * 1e3:.2f} ms/seed); RMS {mc.value:.4f} "
-            f"[{mc.ci_low:.4f}, {mc.ci_high:.4f}] m/s^2, spectral {exact:.4f}"
+        note = (
+            f"{t.best / n * 1e3:.2f} ms/seed; RMS {mc.value:.4f} [{mc.ci_low:.4f}, "
+            f"{mc.ci_high:.4f}] m/s^2, spectral {exact:.4f}"
         )
+        base = None
+        if numba_ride is not None:
+            base = timed(
+                lambda n=n: numba_ride.monte_carlo_rms(
+                    vehicle, ROAD_CLASS, SPEED_KMH, n, WEIGHTING
+                ),
+                runs,
+                warmup=n <= 1000,
+            )
+            ms = base.result**2
+            note += f"; baseline RMS {np.sqrt(ms.mean()):.4f} (other roads)"
+        row(f"Monte Carlo, {n} seeds", t, "NumPy FFT roads + Numba FOH prange + Wk", base, note)
         out[n] = t
     return out
+
+
+def numba_ride_baseline() -> ModuleType | None:
+    """``baselines.numba_ride`` if Numba is installed (the message comes from _bench)."""
+    if numba_baseline() is None:
+        return None
+    from baselines import numba_ride
+
+    return numba_ride
 
 
 def lsim_rows(vehicle: kds.Vehicle, kds_runs: dict[int, Timing], baseline_seeds: int) -> None:
