@@ -15,6 +15,8 @@ Rows (min and median of ``--repeat`` calls each, after one untimed call):
 3. ``--batch`` fishhooks with different parameters (P_0 × K_h,f on a grid) on ``--threads``
    threads: ``kds.simulation.simulate_batch`` against a Numba ``prange`` batch and the C port
    under OpenMP (results compared run by run).
+4. One ``--long`` s nonlinear run (800 s): wall time and the peak resident memory of a child
+   process that only runs it, against the size of the arrays it returns. No baseline.
 
 ``--slow`` adds the old baseline, SciPy RK45 on a pure-NumPy RHS (minutes). The Numba and C rows
 are skipped with a message when numba (``pip install ".[bench]"``) or gcc is missing.
@@ -23,6 +25,8 @@ are skipped with a message when numba (``pip install ".[bench]"``) or gcc is mis
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -186,6 +190,40 @@ def batch_rows(n: int, threads: int, repeat: int) -> None:
         row(f"{n} fishhooks", kds_run, name, t, f"max |peak roll - kds| {diff:.1e} rad")
 
 
+LONG_RUN_CHILD = """
+import resource, sys, time
+import kds
+from kds import scenarios
+vehicle = kds.Vehicle.paper()
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+t0 = time.perf_counter()
+r = vehicle.simulate(scenarios.fishhook(), t_end=float(sys.argv[1]))
+wall = time.perf_counter() - t0
+data = sum(a.nbytes for a in (r.t, r.states, r.derivatives, r.inputs, r.input_rates))
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(wall, data, before * 1024, peak * 1024, r.stats["steps"])
+"""
+
+
+def long_run_row(t_end: float) -> None:
+    """Time and peak memory of one long nonlinear run, in a child process of its own (its
+    peak resident set is the run's, not this benchmark's)."""
+    print(f"\n4. one {t_end:g} s nonlinear run (the fishhook, then rest), RK4, default options")
+    proc = subprocess.run(
+        [sys.executable, "-c", LONG_RUN_CHILD, str(t_end)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    wall, data, before, peak, steps = (float(v) for v in proc.stdout.split())
+    print(
+        f"  kds: {wall:.2f} s ({wall / steps * 1e9:.0f} ns/step), peak resident memory "
+        f"{peak / 2**20:.0f} MB ({(peak - before) / 2**20:.0f} MB above the interpreter's "
+        f"{before / 2**20:.0f} MB) for {data / 2**20:.0f} MB of returned arrays (t, states, "
+        f"derivatives, inputs, input rates): {(peak - before) / data:.2f}x"
+    )
+
+
 def numpy_rhs(vehicle: kds.Vehicle):
     """The VKDS right-hand side of MODEL.md §2–3 in NumPy (the old, slowest baseline)."""
     p = vehicle.params
@@ -268,6 +306,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=5, help="timed calls per row (>= 5)")
     ap.add_argument("--batch", type=int, default=64, help="runs in the batch row")
     ap.add_argument("--threads", type=int, default=2, help="threads of the batch row")
+    ap.add_argument("--long", type=float, default=800.0, help="s of the memory row (0: skip)")
     ap.add_argument("--slow", action="store_true", help="add SciPy RK45 on a NumPy RHS")
     args = ap.parse_args()
     header("bench_simulate: nonlinear runs, kds against the strongest baselines")
@@ -276,6 +315,8 @@ def main() -> None:
     fishhook_rows(vehicle, scenario, args.repeat)
     stiff_rows(vehicle, args.repeat)
     batch_rows(args.batch, args.threads, args.repeat)
+    if args.long > 0:
+        long_run_row(args.long)
     if args.slow:
         slow_rows(vehicle, scenario)
     print(f"\n{load()} at the end")
