@@ -113,6 +113,12 @@ def stiff_rows(vehicle: kds.Vehicle, repeat: int) -> None:
     from baselines import work_precision as wp
 
     case = wp.fishhook_case(vehicle)
+    # The analytic Jacobian at equilibrium is kds' linear A (derived from the energies).
+    a = vehicle.linearize().A
+    jac = wp.nm.jacobian(case.constants, vehicle.equilibrium())
+    jac_err = float(np.max(np.abs(jac - a)) / np.max(np.abs(a)))
+    assert jac_err <= 1e-12, f"the Numba Jacobian at equilibrium differs from A by {jac_err:.1e}"
+    print(f"  Numba Jacobian at equilibrium = kds' linear A to {jac_err:.0e} (of max |A|)")
     ref = wp.reference(case, "richardson", 5e-5)
     print(
         f"  reference: Numba RK4 at dt 5e-5 and 2.5e-5, Richardson-extrapolated "
@@ -191,17 +197,28 @@ def batch_rows(n: int, threads: int, repeat: int) -> None:
 
 
 LONG_RUN_CHILD = """
-import resource, sys, time
+import sys, time
 import kds
 from kds import scenarios
+
+
+def high_water_mark():
+    # VmHWM: the peak resident set of this process image (ru_maxrss would keep the parent's
+    # peak across fork and exec).
+    with open("/proc/self/status") as status:
+        for line in status:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) * 1024
+    raise OSError("no VmHWM in /proc/self/status")
+
+
 vehicle = kds.Vehicle.paper()
-before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+before = high_water_mark()
 t0 = time.perf_counter()
 r = vehicle.simulate(scenarios.fishhook(), t_end=float(sys.argv[1]))
 wall = time.perf_counter() - t0
 data = sum(a.nbytes for a in (r.t, r.states, r.derivatives, r.inputs, r.input_rates))
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-print(wall, data, before * 1024, peak * 1024, r.stats["steps"])
+print(wall, data, before, high_water_mark(), r.stats["steps"])
 """
 
 

@@ -216,7 +216,7 @@ def _hydraulic_jacobian(c: np.ndarray, x: np.ndarray, force: np.ndarray, jac: np
             jac[row, br] -= d_stroke * l_2
             jac[row, 11 + bl] += k * area * l_2
             jac[row, 11 + br] -= k * area * l_2
-            jac[row, h + 6 + row - h] -= k
+            jac[row, row + 6] -= k  # the chamber's own line flow
             sign = -1.0 if row == pt else 1.0
             jac[row, pt] += sign * k * g_leak
             jac[row, pb] -= sign * k * g_leak
