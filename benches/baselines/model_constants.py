@@ -82,8 +82,10 @@ def pack(vehicle: kds.Vehicle) -> np.ndarray:
 def signal_arrays(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, ...]:
     """The input as ``rust/src/signal.rs`` holds it: times, values (n × 5) and the slope of
     each segment (the last row zero), computed as the core computes them."""
-    times = np.ascontiguousarray(times, dtype=float)
-    values = np.ascontiguousarray(values, dtype=float)
+    # Writable copies: Numba compiles (for ~30 s) another specialization for read-only arrays,
+    # which kds' series scenarios hand out.
+    times = np.array(times, dtype=float, order="C")
+    values = np.array(values, dtype=float, order="C")
     slopes = np.zeros_like(values)
     slopes[:-1] = (values[1:] - values[:-1]) / (times[1:] - times[:-1])[:, None]
     return times, values, slopes

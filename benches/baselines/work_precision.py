@@ -10,9 +10,11 @@ The metrics are those of kds' channels: the peak of |roll| (``r["roll"]``) and t
 acceleration (the RHS at each sample): the body's vertical ``r["bounce_acc"]`` on the road,
 ``r["roll_acc"]`` in the fishhook (whose bounce is zero by symmetry), over the samples of a run
 every ``SAMPLE_DT`` (1 ms); :meth:`Case.kds_metrics` takes them from a kds result. Errors are
-relative to the reference. A SciPy solver never steps across an input sample: with few samples
-(a manoeuvre) the run is split at them; with many (a road) ``max_step`` is the sample spacing.
-:func:`lsoda_default_trap` shows why.
+relative to the reference. With few input samples (a manoeuvre) a SciPy run is split at them,
+so that no step crosses one (:func:`lsoda_default_trap` shows why); with many (a road) it is
+one span under SciPy's own step control. The reference of the road case is best the
+Richardson-extrapolated RK4 (DOP853 at 1e-12 through SciPy takes ~11 s per simulated second;
+the two agree to 6e-12 in peak roll and 7e-11 in RMS acceleration on a 5 s road).
 
 Needs Numba (``pip install ".[bench]"``).
 """
@@ -150,8 +152,9 @@ def scipy_run(
     methods). Returns the states at the sample times, the RHS evaluations and ``success``.
 
     ``split`` (default: the input has at most ``SPLIT_BELOW`` samples) integrates between
-    consecutive input samples; otherwise ``max_step`` is the smallest sample spacing, unless
-    given in ``options``. ``split=False`` with ``max_step=np.inf`` is SciPy's default."""
+    consecutive input samples: from rest, nothing else keeps a solver from stepping over a
+    manoeuvre (:func:`lsoda_default_trap`). A road excites every state from t = 0, so a run on
+    one is one span with SciPy's step control (``max_step`` in ``options`` bounds it)."""
     times, values, slopes = case.signal
     c = case.constants
 
@@ -169,8 +172,6 @@ def scipy_run(
     split = times.size <= SPLIT_BELOW if split is None else split
     inner = times[(times > 0) & (times < case.t_end)]
     edges = np.concatenate([[0.0], inner, [case.t_end]]) if split else np.array([0.0, case.t_end])
-    if not split:
-        kwargs.setdefault("max_step", float(np.min(np.diff(times))))
     x = case.vehicle.equilibrium()
     out = np.empty((case.sample_t.size, x.size))
     nfev, success, filled = 0, True, 0
