@@ -36,59 +36,69 @@ def discretize(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, ...
     return phi, g1 - g2, g2
 
 
+def modal_step(a: np.ndarray, b: np.ndarray, c: np.ndarray, dt: float) -> tuple[np.ndarray, ...]:
+    """The FOH step in modal coordinates z = V⁻¹ x (A = V Λ V⁻¹), one member of each complex
+    pair: z_{k+1} = μ z_k + P u_k + Q u_{k+1}, y = Re(w · z) + d u, with w = c V (doubled for
+    the pairs, whose other member is the conjugate). μ, P, Q, w as [..., (real, imag)]."""
+    phi, g0, g1 = discretize(a, b, dt)
+    lam, vecs = np.linalg.eig(a)
+    keep = lam.imag >= 0
+    inv = np.linalg.inv(vecs)
+    mu = np.exp(lam[keep] * dt)
+    weight = np.where(lam[keep].imag > 0, 2.0, 1.0) * (c @ vecs)[keep]
+    parts = (mu, (inv @ g0)[keep], (inv @ g1)[keep], weight)
+    return tuple(np.ascontiguousarray(np.stack([a.real, a.imag], axis=-1)) for a in parts)
+
+
 @njit(cache=True)
 def _weighted_rms(
-    phi_t: np.ndarray,
-    g0_t: np.ndarray,
-    g1_t: np.ndarray,
-    c: np.ndarray,
+    mu: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    w: np.ndarray,
     d: np.ndarray,
     sos: np.ndarray,
     road: np.ndarray,
     warm: int,
 ) -> float:
     """The RMS of the weighted output over the samples from ``warm`` on, for one road
-    (steps × 4), from equilibrium; the matrices transposed (Φᵀ, Γ₀ᵀ, Γ₁ᵀ, C-contiguous)."""
-    n, steps = phi_t.shape[0], road.shape[0]
-    x = np.zeros(n)
-    nxt = np.empty(n)
+    (steps × 4), from equilibrium (z = 0). Complex quantities as (real, imaginary) pairs in the
+    last axis: real arithmetic, which LLVM vectorizes (complex multiplies check for inf)."""
+    m, steps = mu.shape[0], road.shape[0]
+    z_re, z_im = np.zeros(m), np.zeros(m)
     zi = np.zeros((sos.shape[0], 2))
     total = 0.0
     for i in range(steps):
         y = 0.0
-        for q in range(4):
-            y += d[q] * road[i, q]
-        for j in range(n):
-            y += c[j] * x[j]
+        for k in range(4):
+            y += d[k] * road[i, k]
+        for j in range(m):
+            y += w[j, 0] * z_re[j] - w[j, 1] * z_im[j]
         for s in range(sos.shape[0]):  # Wk, direct form II transposed
-            w = sos[s, 0] * y + zi[s, 0]
-            zi[s, 0] = sos[s, 1] * y - sos[s, 4] * w + zi[s, 1]
-            zi[s, 1] = sos[s, 2] * y - sos[s, 5] * w
-            y = w
+            v = sos[s, 0] * y + zi[s, 0]
+            zi[s, 0] = sos[s, 1] * y - sos[s, 4] * v + zi[s, 1]
+            zi[s, 1] = sos[s, 2] * y - sos[s, 5] * v
+            y = v
         if i >= warm:
             total += y * y
         if i + 1 < steps:
-            # Column by column (axpy): independent sums per row vectorize, a dot product per
-            # row would be one serial chain of additions.
-            nxt[:] = 0.0
-            for j in range(n):
-                xj = x[j]
-                for r in range(n):
-                    nxt[r] += phi_t[j, r] * xj
-            for q in range(4):
-                u0, u1 = road[i, q], road[i + 1, q]
-                for r in range(n):
-                    nxt[r] += g0_t[q, r] * u0 + g1_t[q, r] * u1
-            x[:] = nxt
+            u0, u1 = road[i], road[i + 1]
+            for j in range(m):
+                re = mu[j, 0] * z_re[j] - mu[j, 1] * z_im[j]
+                im = mu[j, 0] * z_im[j] + mu[j, 1] * z_re[j]
+                for k in range(4):
+                    re += p[j, k, 0] * u0[k] + q[j, k, 0] * u1[k]
+                    im += p[j, k, 1] * u0[k] + q[j, k, 1] * u1[k]
+                z_re[j], z_im[j] = re, im
     return np.sqrt(total / (steps - warm))
 
 
 @njit(cache=True, parallel=True)
 def _step_all(
-    phi_t: np.ndarray,
-    g0_t: np.ndarray,
-    g1_t: np.ndarray,
-    c: np.ndarray,
+    mu: np.ndarray,
+    p: np.ndarray,
+    q: np.ndarray,
+    w: np.ndarray,
     d: np.ndarray,
     sos: np.ndarray,
     roads: np.ndarray,
@@ -96,7 +106,7 @@ def _step_all(
     out: np.ndarray,
 ) -> None:
     for k in prange(roads.shape[0]):
-        out[k] = _weighted_rms(phi_t, g0_t, g1_t, c, d, sos, roads[k], warm)
+        out[k] = _weighted_rms(mu, p, q, w, d, sos, roads[k], warm)
 
 
 def _roads(
@@ -135,8 +145,8 @@ def monte_carlo_rms(
     """The weighted RMS vertical acceleration (m/s²) of the CG, one per seed 0..seeds−1."""
     lin = vehicle.linearize()
     nq = lin.M.shape[0]
-    phi_t, g0_t, g1_t = (np.ascontiguousarray(m.T) for m in discretize(lin.A, lin.B[:, :4], dt))
-    c, d = np.ascontiguousarray(lin.A[nq]), np.ascontiguousarray(lin.B[nq, :4])
+    modal = modal_step(lin.A, lin.B[:, :4], lin.A[nq], dt)
+    d = np.ascontiguousarray(lin.B[nq, :4])
     sos = np.ascontiguousarray(ride.weighting_sos(weighting, 1 / dt))
     steps = round((duration + warmup) / dt) + 1
     v = speed_kmh / 3.6
@@ -145,5 +155,5 @@ def monte_carlo_rms(
     for start in range(0, seeds, CHUNK):
         stop = min(seeds, start + CHUNK)
         roads = _roads(np.arange(start, stop), road_class, v, wheelbase, dt, steps)
-        _step_all(phi_t, g0_t, g1_t, c, d, sos, roads, round(warmup / dt), out[start:stop])
+        _step_all(*modal, d, sos, roads, round(warmup / dt), out[start:stop])
     return out

@@ -284,3 +284,21 @@ def lsoda_default_trap(case: Case) -> dict[str, object]:
     )
     peak, _ = case.metrics(states)
     return {"success": ok, "peak_roll": peak, "rhs_evaluations": nfev}
+
+
+def baseline_rows(
+    case: Case,
+    rk4_dts: Sequence[float] = (2.5e-4, 2e-4, 1e-4, 5e-5),
+    rtols: Sequence[float] = (1e-4, 1e-6, 1e-8),
+    methods: Sequence[str] = ("LSODA", "Radau"),
+    repeat: int = 5,
+) -> list[dict[str, object]]:
+    """Every baseline row of one case (its reference computed first if missing): the Numba
+    RK4 at ``rk4_dts`` (a step above the stability limit gives non-finite errors), then each
+    SciPy method at each rtol. ``pandas.DataFrame(rows)`` makes the table."""
+    if case.reference is None:
+        reference(case, "richardson" if case.signal[0].size > SPLIT_BELOW else "DOP853")
+    rows = numba_rk4_rows(case, rk4_dts, repeat)
+    for method in methods:
+        rows += scipy_rows(case, method, rtols, repeat)
+    return rows
