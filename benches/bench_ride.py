@@ -64,6 +64,10 @@ def monte_carlo_rows(
     )
     exact = ride.rms_acceleration(vehicle, ROAD_CLASS, SPEED_KMH, WEIGHTING).value
     numba_ride = numba_ride_baseline()
+    if numba_ride is not None and threads is not None:
+        import numba
+
+        numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     out = {}
     for n in seeds:
         runs = repeat if n <= 1000 else 1
