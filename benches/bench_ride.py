@@ -10,7 +10,7 @@ acceleration at the CG. Rows (min and median of ``--repeat`` calls, after one un
    frequency nodes kds integrates on (``benches/baselines/numpy_freq.py``); values compared.
 2. Monte Carlo: ``--seeds`` seeds × 10 s (+ 2 s warm-up) at dt = 2 ms, in a pool of
    ``--threads`` threads (default: RAYON_NUM_THREADS or every core), against NumPy FFT roads and
-   the exact FOH step in a Numba ``prange`` over seeds with the bilinear Wk in the loop
+   the exact FOH step (modal) in a Numba ``prange`` over seeds, the bilinear Wk in the loop
    (``benches/baselines/numba_ride.py``; its roads are other random draws, so the RMS agrees
    within the interval, not digit for digit). ``--slow`` adds 10 000 seeds and
    ``scipy.signal.lsim`` + ``sosfilt`` on a few seeds, extrapolated.
@@ -94,7 +94,13 @@ def monte_carlo_rows(
             )
             ms = base.result**2
             note += f"; baseline RMS {np.sqrt(ms.mean()):.4f} (other roads)"
-        row(f"Monte Carlo, {n} seeds", t, "NumPy FFT roads + Numba FOH prange + Wk", base, note)
+        row(
+            f"Monte Carlo, {n} seeds",
+            t,
+            "NumPy FFT roads + Numba modal FOH prange + Wk",
+            base,
+            note,
+        )
         out[n] = t
     return out
 
