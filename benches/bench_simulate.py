@@ -15,7 +15,8 @@ Rows (min and median of ``--repeat`` calls each, after one untimed call):
 3. ``--batch`` fishhooks with different parameters (P_0 × K_h,f on a grid) on ``--threads``
    threads: ``kds.simulation.simulate_batch`` against a Numba ``prange`` batch and the C port
    under OpenMP (results compared run by run).
-4. One ``--long`` s nonlinear run (800 s): wall time and the peak resident memory of a child
+4. One ``--long`` s nonlinear run (800 s, samples every 1 ms) and one of an hour (samples every
+   10 ms): wall time and the peak resident memory of a child
    process that only runs it, against the size of the arrays it returns. No baseline.
 
 ``--slow`` adds the old baseline, SciPy RK45 on a pure-NumPy RHS (minutes). The Numba and C rows
@@ -215,19 +216,23 @@ def high_water_mark():
 vehicle = kds.Vehicle.paper()
 before = high_water_mark()
 t0 = time.perf_counter()
-r = vehicle.simulate(scenarios.fishhook(), t_end=float(sys.argv[1]))
+r = vehicle.simulate(scenarios.fishhook(), t_end=float(sys.argv[1]), sample_dt=float(sys.argv[2]))
 wall = time.perf_counter() - t0
-data = sum(a.nbytes for a in (r.t, r.states, r.derivatives, r.inputs, r.input_rates))
+# What the run returns (derivatives and channels are evaluated on request, not held).
+data = sum(a.nbytes for a in (r.t, r.states, r.inputs, r.input_rates))
 print(wall, data, before, high_water_mark(), r.stats["steps"])
 """
 
 
-def long_run_row(t_end: float) -> None:
+def long_run_row(t_end: float, sample_dt: float) -> None:
     """Time and peak memory of one long nonlinear run, in a child process of its own (its
     peak resident set is the run's, not this benchmark's)."""
-    print(f"\n4. one {t_end:g} s nonlinear run (the fishhook, then rest), RK4, default options")
+    print(
+        f"\n4. one {t_end:g} s nonlinear run (the fishhook, then rest), RK4 dt 1e-4 s, "
+        f"samples every {sample_dt:g} s"
+    )
     proc = subprocess.run(
-        [sys.executable, "-c", LONG_RUN_CHILD, str(t_end)],
+        [sys.executable, "-c", LONG_RUN_CHILD, str(t_end), str(sample_dt)],
         capture_output=True,
         text=True,
         check=True,
@@ -237,7 +242,7 @@ def long_run_row(t_end: float) -> None:
         f"  kds: {wall:.2f} s ({wall / steps * 1e9:.0f} ns/step), peak resident memory "
         f"{peak / 2**20:.0f} MB ({(peak - before) / 2**20:.0f} MB above the interpreter's "
         f"{before / 2**20:.0f} MB) for {data / 2**20:.0f} MB of returned arrays (t, states, "
-        f"derivatives, inputs, input rates): {(peak - before) / data:.2f}x"
+        f"inputs, input rates): {(peak - before) / data:.2f}x"
     )
 
 
@@ -333,7 +338,9 @@ def main() -> None:
     stiff_rows(vehicle, args.repeat)
     batch_rows(args.batch, args.threads, args.repeat)
     if args.long > 0:
-        long_run_row(args.long)
+        long_run_row(args.long, 1e-3)
+        # The issue's target: an hour with samples every 10 ms under 200 MB.
+        long_run_row(3600.0, 1e-2)
     if args.slow:
         slow_rows(vehicle, scenario)
     print(f"\n{load()} at the end")

@@ -95,6 +95,10 @@ def _add_vehicle_options(
         metavar="FILE",
         help="vehicle file, as Vehicle.to_toml writes (default: the paper preset)",
     )
+    _add_set_option(parser)
+
+
+def _add_set_option(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--set",
         type=_assignment,
@@ -947,12 +951,16 @@ def _add_identify(sub: Any) -> None:
         "suspension are skipped",
     )
     ident.add_argument("--toml", help="vehicle file to start from (default: the paper preset)")
+    _add_set_option(ident)
     ident.add_argument("--starts", type=_count(1), default=16, help="starts (default 16)")
     ident.add_argument(
         "--workers", type=_count(1), help="processes for the starts (default: one per core)"
     )
     ident.add_argument("--seed", type=_count(0), default=0, help="Latin hypercube seed (default 0)")
-    ident.add_argument("--out", help="folder for vehicle.toml and the tables (CSV)")
+    ident.add_argument(
+        "--out",
+        help="folder for vehicle.toml and the tables (CSV) (default: none, print the summary only)",
+    )
     ident.set_defaults(run=_identify)
 
 

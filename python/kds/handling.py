@@ -155,17 +155,18 @@ def _channels(vehicle: Vehicle, u: _F64) -> dict[str, float]:
     """The core's channels at the quasi-static state under ``u`` (a one-sample trajectory)."""
     n = vehicle.n_states
     x = (vehicle.equilibrium() + quasi_static(vehicle, u)).reshape(1, n)
+    # Linear dynamics: the state is the linear model's quasi-static one.
     trajectory = _core.Trajectory(
         vehicle.core,
         np.zeros(1),
         x,
-        np.zeros((1, n)),
         u.reshape(1, -1).copy(),
         np.zeros((1, u.size)),
         None,
         [],
         (0, 0, 0, 0.0, 0.0),
         None,
+        "linear",
     )
     return {name: float(values[0]) for name, values in trajectory.channels().items()}
 
