@@ -4,10 +4,11 @@
 //! run alone: every lane sees the same IEEE operations in the same order (Rust never fuses a
 //! multiply and an add on its own, and no operation here depends on the lane count).
 //!
-//! `exp` and `ln` are written here in plain arithmetic and bit operations (no libm call, no
-//! branch), so they vectorize; they are the fdlibm/musl algorithms, correctly rounded to within
-//! 1 ulp (relative error below 2.3e-16, tested against `std` below and well inside the 1e-14
-//! the model's accuracy budget allows).
+//! The transcendentals the hot loop needs are here too, in plain arithmetic and bit operations
+//! (no libm call), so that they vectorize and give every lane the same bits: [`Power`], the gas
+//! law's r^(1/n) by table (relative error below 2e-15, tested), and for its rare out-of-table
+//! arguments [`exp`] and [`ln`], the fdlibm/musl algorithms (within 1 ulp). All are well
+//! inside the 1e-14 relative accuracy the hot path's contract allows.
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
@@ -55,18 +56,6 @@ impl<const W: usize> Lanes<W> {
     #[inline(always)]
     pub fn abs(self) -> Self {
         self.map(f64::abs)
-    }
-
-    /// e^x per lane ([`exp`]).
-    #[inline(always)]
-    pub fn exp(self) -> Self {
-        self.map(exp)
-    }
-
-    /// ln x per lane ([`ln`]).
-    #[inline(always)]
-    pub fn ln(self) -> Self {
-        self.map(ln)
     }
 }
 
@@ -350,7 +339,7 @@ mod tests {
     fn lanes_agree_with_scalars_bit_for_bit() {
         let x = Lanes([0.3, 1.7, 2.5e5, 1e-3]);
         let y = Lanes([-1.0, 0.25, 3.0, 7.5]);
-        let z = (x.ln() * y).exp() + x / y - 2.0 * x;
+        let z = (x.map(ln) * y).map(exp) + x / y - 2.0 * x;
         for l in 0..4 {
             let s = exp(ln(x.0[l]) * y.0[l]) + x.0[l] / y.0[l] - 2.0 * x.0[l];
             assert_eq!(z.0[l].to_bits(), s.to_bits());

@@ -836,6 +836,77 @@ mod tests {
         assert!(simulate_many(&jobs, Some(0)).is_err());
     }
 
+    fn design(p_0: f64, k_h_f: f64) -> Model {
+        let mut p = Params::paper();
+        p.set("P_0", p_0).unwrap();
+        p.set("K_h_f", k_h_f).unwrap();
+        Model::new(Suspension::Kds, p).unwrap()
+    }
+
+    #[test]
+    fn lockstep_batches_are_bit_identical_to_the_runs_alone() {
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.3, 1e-3);
+        o.dt = Some(1e-4);
+        let mut energy = o.clone();
+        energy.track_energy = true;
+        let conventional = Model::new(Suspension::Conventional, Params::paper()).unwrap();
+        // Six VKDS designs (a group of four and one of two, padded), two VCS runs, and a run
+        // with the power balance (not lockstep), interleaved.
+        let mut jobs = Vec::new();
+        for k in 0..6 {
+            let model = design(25e5 + 1e5 * k as f64, 15e3 + 1e3 * k as f64);
+            jobs.push((model, excitation(0.3, 1.0 + 0.1 * k as f64), o.clone()));
+            if k % 3 == 0 {
+                jobs.push((conventional.clone(), excitation(0.3, 0.5), o.clone()));
+            }
+        }
+        jobs.push((vkds(), excitation(0.3, 1.0), energy));
+        let groups = lockstep_groups(&jobs);
+        assert!(groups.iter().any(|g| g.len() == LANES), "{groups:?}");
+        for threads in [1, 2] {
+            let batch = simulate_many(&jobs, Some(threads)).unwrap();
+            for ((model, input, opts), together) in jobs.iter().zip(&batch) {
+                let alone = simulate(model, input, opts).unwrap();
+                assert_eq!(together.as_ref().unwrap(), &alone);
+            }
+        }
+    }
+
+    #[test]
+    fn a_failing_lane_gets_the_error_of_a_per_step_check_and_spares_the_others() {
+        // A roll moment far beyond any manoeuvre strokes a cylinder until a chamber empties.
+        let mut v = vec![0.0; 2 * N_INPUTS];
+        v[4] = 2e6;
+        v[N_INPUTS + 4] = 2e6;
+        let violent = InputSignal::new(vec![0.0, 1.0], v).unwrap();
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 1.0, 1e-3);
+        o.dt = Some(1e-4);
+        let alone = simulate(&vkds(), &violent, &o).unwrap_err();
+        let KdsError::Integration { t, .. } = &alone else {
+            panic!("{alone:?}");
+        };
+        assert!(*t > 0.0 && *t < 1.0, "{alone}");
+        // The generic RK4 (with the power balance) checks every step: the same first failure.
+        let mut checked = o.clone();
+        checked.track_energy = true;
+        assert_eq!(simulate(&vkds(), &violent, &checked).unwrap_err(), alone);
+        let calm = excitation(1.0, 1.0);
+        let jobs = vec![
+            (vkds(), calm.clone(), o.clone()),
+            (vkds(), violent, o.clone()),
+            (design(28e5, 16e3), calm.clone(), o.clone()),
+        ];
+        let batch = simulate_many(&jobs, Some(1)).unwrap();
+        assert_eq!(batch[1].as_ref().unwrap_err(), &alone);
+        for k in [0, 2] {
+            let (model, input, opts) = &jobs[k];
+            assert_eq!(
+                batch[k].as_ref().unwrap(),
+                &simulate(model, input, opts).unwrap()
+            );
+        }
+    }
+
     #[test]
     fn the_default_step_is_the_largest_safe_divisor_of_the_sample_step() {
         assert_eq!(default_dt(&vkds(), DEFAULT_SAMPLE_DT).unwrap(), 1e-4);
@@ -850,7 +921,8 @@ mod tests {
         match simulate(&vkds(), &InputSignal::zero(0.0, 1.0).unwrap(), &o) {
             Err(KdsError::TooLarge { what, bytes, .. }) => {
                 assert_eq!(what, "trajectory samples");
-                assert!(bytes >= 1e303 * 8.0 * 75.0, "{bytes:e}");
+                // t, 32 states, 5 inputs, 5 rates and the adaptive method's sample time.
+                assert!(bytes >= 1e303 * 8.0 * 44.0, "{bytes:e}");
             }
             other => panic!("{other:?}"),
         }
