@@ -227,7 +227,10 @@ def test_vkds_spectrum_matches_the_known_values(vkds):
     hydraulic = sorted(m.frequency_hz for m in res if m.frequency_hz > 50)
     assert hydraulic[0] == pytest.approx(103.3, abs=0.2)
     assert hydraulic[-1] == pytest.approx(1695.5, abs=1.0)
-    assert all(m.label == "hydraulic" for m in res if m.frequency_hz > 50)
+    for m in (m for m in res if m.frequency_hz > 50):
+        # The energy says which: the 188 and 299 Hz modes are the half-bars' own.
+        assert m.label == ("bar" if m.energy["bars"] >= m.energy["fluid"] else "hydraulic")
+    assert {m.label for m in res if m.frequency_hz > 50} == {"bar", "hydraulic"}
     # 32 states: every root is accounted for (pairs twice, real roots once).
     assert sum(1 if not m.oscillatory else 2 for m in res) == 32
 
@@ -239,9 +242,12 @@ def test_zero_root_is_non_oscillatory_not_an_error(vkds):
         assert len(zero) == 1, method
         assert zero[0].label == "non-oscillatory"
         assert zero[0].frequency_hz == 0.0 and zero[0].damping_ratio == 1.0
-        slow = [m for m in res if m.label == "non-oscillatory" and m.eigenvalue != 0]
+        assert math.isinf(zero[0].time_constant_s)
+        slow = [m for m in res if not m.oscillatory and m.eigenvalue != 0]
+        assert [m.label for m in slow] == ["leakage"]
         assert slow[0].eigenvalue.real == pytest.approx(-0.0042, abs=1e-4)
         assert slow[0].damping_ratio == 1.0
+        assert slow[0].time_constant_s == pytest.approx(-1 / slow[0].eigenvalue.real, rel=1e-12)
     # log|det| at the root itself is far below the landscape around it.
     assert modal.log_abs_det(vkds, 0.0) < modal.log_abs_det(vkds, 1.0) - 10
 
@@ -276,8 +282,23 @@ def test_paper_method_reports_its_misses(vkds):
 
 def test_to_frame_is_laid_out_like_table_1(vkds):
     frame = vkds.modes("det").to_frame()
-    assert list(frame.index) == ["f (Hz)", "ζ", "z_s", "θ", "φ", "z_A", "z_B", "z_C", "z_D"]
+    assert list(frame.index) == [
+        "f (Hz)",
+        "ζ",
+        "τ (s)",
+        "z_s",
+        "θ",
+        "φ",
+        "z_A",
+        "z_B",
+        "z_C",
+        "z_D",
+    ]
     assert "bounce" in frame.columns and "non-oscillatory" in frame.columns
+    # Real roots read as time constants, not as f = 0 and a damping ratio.
+    assert list(frame.loc[["f (Hz)", "ζ", "τ (s)"], "non-oscillatory"]) == ["—", "—", "∞"]
+    assert frame.loc["τ (s)", "leakage"].endswith("min)")
+    assert frame.loc["τ (s)", "bounce"] == "—"
     assert frame.loc["z_s", "bounce"] == "1.00"
     assert "i" in frame.loc["θ", "bounce"]
     assert modal.format_complex(0.56 - 0.21j) == "0.56 − 0.21i"
@@ -308,9 +329,7 @@ def test_cli_modes(capsys, tmp_path):
     assert "bounce" in capsys.readouterr().out
     assert kds.cli.main(["modes", "--method", "det", "--format", "json", "--band-hz", "12"]) == 0
     doc = json.loads(capsys.readouterr().out)
-    assert doc["winding"] + doc["poles"] == 2 * sum(
-        1 for m in doc["modes"] if m["label"] != "non-oscillatory"
-    ) + sum(1 for m in doc["modes"] if m["label"] == "non-oscillatory")
+    assert doc["winding"] + doc["poles"] == sum(2 if m["oscillatory"] else 1 for m in doc["modes"])
     assert kds.cli.main(["modes", "--format", "csv", "--method", "det"]) == 0
     assert capsys.readouterr().out.startswith("mode,")
     toml = tmp_path / "v.toml"

@@ -2,6 +2,7 @@
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -16,20 +17,23 @@ EXPECTED_FIGURES = [
     "lateral_acceleration_inputs",
     "fishhook_roll",
     "slalom_roll",
-    "pressure_sweep_fishhook",
-    "pressure_sweep_slalom",
-    "warp_response",
+    "pressure_sweep",
+    "warp_inputs",
+    "warp_deflection",
+    "warp_roll",
     "bump_inputs",
     "bump_tyre_forces",
-    "road_psd_C",
+    "road_psd_90kmh",
     "rms_vs_speed_unweighted",
     "rms_vs_speed_Wk",
 ]
 EXPECTED_TABLES = [
     "parameters",
+    "table1_paper_vs_kds",
+    "real_roots",
     "modes_conventional",
     "modes_kds",
-    "road_psd_C",
+    "road_psd_90kmh",
     "rms_vs_speed_unweighted",
     "rms_vs_speed_Wk",
 ]
@@ -100,3 +104,73 @@ def test_ride_numbers_equal_the_api(summary):
 
 def test_section_timings_are_reported(summary):
     assert all(section["seconds"] > 0 for section in summary.values())
+
+
+def test_the_paper_is_beside_kds_for_table_1_and_every_figure(summary, report_dir):
+    from kds import paper
+
+    modes = summary["modes"]
+    rows = modes["table1"]
+    assert len(rows) == 14 and modes["table1_source"] == paper.source()
+    results = {s: kds.Vehicle.paper(s).modes("eig", band_hz=30.0) for s in ("conventional", "kds")}
+    expected = paper.compare_table1(results)
+    for row, (_, ref) in zip(rows, expected.iterrows(), strict=True):
+        assert row["mode"] == ref["mode"]
+        assert row["kds_f_hz"] == pytest.approx(ref["kds_f_hz"], rel=1e-12)
+        assert row["f_off"] == ref["f_off"] and row["zeta_off"] == ref["zeta_off"]
+    # The VCS matches the paper; the VKDS roll and left-right hop do not, and say why.
+    off = {(r["suspension"], r["mode"]) for r in rows if r["f_off"]}
+    assert ("kds", "roll") in off and ("kds", "hop-left-right") in off
+    assert not any(s == "conventional" for s, _ in off)
+    assert all(r["reason"] for r in rows if r["f_off"] or r["zeta_off"])
+    text = (report_dir / "report.html").read_text(encoding="utf-8")
+    assert paper.accuracy_sentence(expected) in text.replace("&#x27;", "'")
+    assert text.count("class='off'") >= 4
+    # Every figure 5-16 has the paper's claim beside a verdict.
+    verdicts = {
+        v["figure"]: v for section in summary.values() for v in section.get("paper_figures", [])
+    }
+    assert sorted(verdicts) == list(range(5, 17))
+    for number, v in verdicts.items():
+        claim = paper.figures()[number]
+        assert v["claim"] == claim.claim
+        if not claim.claim:
+            assert v["reproduced"] is None  # inputs only: nothing to reproduce
+        assert f"Paper, Fig. {number}</b>" in text
+    claimed = [v for v in verdicts.values() if v["claim"]]
+    assert all(v["reproduced"] in (True, False) for v in claimed)
+    fishhook = summary["manoeuvres"]["numbers"]
+    assert verdicts[7]["reproduced"] == (
+        fishhook["fishhook_peak_roll_deg_VKDS"] < 0.95 * fishhook["fishhook_peak_roll_deg_VCS"]
+        and fishhook["fishhook_peak_roll_rate_deg_s_VKDS"]
+        < 0.95 * fishhook["fishhook_peak_roll_rate_deg_s_VCS"]
+        and fishhook["fishhook_residual_roll_rate_deg_s_VKDS"]
+        < fishhook["fishhook_residual_roll_rate_deg_s_VCS"]
+    )
+    assert f"{fishhook['fishhook_peak_roll_deg_VKDS']:.2f} °" in verdicts[7]["evidence"]
+
+
+def test_the_page_shows_summaries_not_raw_dumps(report_dir):
+    text = (report_dir / "report.html").read_text(encoding="utf-8")
+    # The road PSD and the ride tables are linked CSVs, not pasted into the page.
+    for name in ("road_psd_90kmh", "rms_vs_speed_unweighted", "modes_kds"):
+        assert f"tables/{name}.csv" in text
+    psd = (report_dir / "tables" / "road_psd_90kmh.csv").read_text().splitlines()
+    assert len(psd) > 100
+    assert psd[50].split(",")[1][:8] not in text
+    assert text.count("<table>") <= 5
+    # The parameter table once, with a column per vehicle and "—" where one does not apply.
+    assert text.count(">k_arb_f<") == 1 and text.count(">K_h_f<") == 1
+    # No negative zero ("-0.0 %", "−0.00") anywhere in the page.
+    assert not re.search(r"[-−]0\.0+(?![0-9])", text)
+    assert "ζ = -1" not in text and "ζ = −1" not in text
+
+
+def test_the_pressure_sweep_follows_the_vehicles_own_p0(tmp_path):
+    from kds.reproduce import sweep_pressures
+
+    assert sweep_pressures(kds.Vehicle.paper()) == (20e5, 30e5, 40e5)
+    mine = kds.Vehicle.paper().replace(P_0=60e5, P_p=30e5)
+    assert sweep_pressures(mine) == (30e5, 45e5, 60e5)
+    same = kds.Vehicle.paper().replace(P_0=30e5, P_p=30e5)
+    assert sweep_pressures(same) == (30e5, 37.5e5, 45e5)

@@ -39,11 +39,18 @@ the two differ for 3 m lines and agree as ``l_p`` shrinks.
 A "band" is a natural-frequency range: the roots with ``f_lo ≤ |s|/2π ≤ f_hi`` (the disk or
 annulus of the s-plane, which is what the certificate's contour encloses).
 
-Labels (:data:`LABELS`): real roots are ``non-oscillatory`` (the root at exactly 0, fluid volume
-conservation, among them); a mode whose stored energy is mostly in the bars and the fluid is
-``hydraulic``; otherwise body modes (body kinetic energy ≥ wheels') are ``bounce``, ``pitch`` or
-``roll`` by the largest of ``m_s|ż_s|², I_θ|θ̇|², I_φ|φ̇|²`` (the inertias act as the lever arms),
-and wheel modes take the sign pattern on [A, B, C, D] they project on most.
+Labels (:data:`LABELS`, meanings in :data:`MEANINGS`): a real root is ``leakage`` when fluid
+crosses the pistons from one circuit to the other (the accumulator pressures move against each
+other, the slow equalisation through the leakage resistance ``H``), else ``non-oscillatory``
+(the root at exactly 0, fluid-volume conservation, among them); a pair whose stored energy is
+mostly in the bars and the fluid is ``bar`` or ``hydraulic``, whichever holds more; otherwise body
+modes (body kinetic energy ≥ wheels') are ``bounce``, ``pitch`` or ``roll`` by the shares of
+``m_s|ż_s|², I_θ|θ̇|², I_φ|φ̇|²`` (the inertias act as the lever arms), and wheel modes by the
+sign patterns on [A, B, C, D] they project on. Within each group the labels are one-to-one:
+among the modes of a result they go to the modes whose shapes fit them best in total, so a
+design sweep never names two modes ``hop-left-right`` and none ``hop-warp``. A real root reads
+best as its time constant ``τ = −1/Re λ`` (:attr:`Mode.time_constant_s`, ``inf`` at 0), which
+:meth:`ModalResult.to_frame` and :func:`describe` show instead of ``f`` and ``ζ``.
 """
 
 from __future__ import annotations
@@ -89,6 +96,9 @@ __all__ = [
     "lumped_poles",
     "a_hat",
     "format_complex",
+    "describe",
+    "format_time_constant",
+    "MEANINGS",
 ]
 
 _F64 = npt.NDArray[np.float64]
@@ -98,8 +108,9 @@ _C128 = npt.NDArray[np.complex128]
 #: fluid-volume root), ``frequency_hz``, ``damping_ratio`` (always finite: 1 for λ = 0, as for
 #: every decaying real root), ``shape`` (complex, on :data:`SHAPE_DOFS`, 1 at the
 #: largest-magnitude entry), ``label`` (one of :data:`LABELS`),
-#: ``energy`` (shares of the stored energy by :data:`ENERGY_SHARES` name, sum 1) and
-#: ``oscillatory``. It pickles; ``Mode(eigenvalue, shape, label, energy)`` rebuilds one.
+#: ``energy`` (shares of the stored energy by :data:`ENERGY_SHARES` name, sum 1),
+#: ``oscillatory`` and ``time_constant_s`` (−1/Re λ: a real root's 1/e time, inf for λ = 0).
+#: It pickles; ``Mode(eigenvalue, shape, label, energy)`` rebuilds one.
 Mode = _core.Mode
 #: The certified search's raw result (the core's class): ``modes``, ``roots``, ``winding``,
 #: ``poles``, ``radii`` (rad/s) and ``newton_iterations``.
@@ -107,6 +118,22 @@ SearchResult = _core.SearchResult
 
 #: Every label a mode can get.
 LABELS: tuple[str, ...] = tuple(_core.MODE_LABELS)
+#: What each label means, as the report and :func:`describe` say it.
+MEANINGS: dict[str, str] = {
+    "bounce": "body bounce",
+    "pitch": "body pitch",
+    "roll": "body roll",
+    "hop-sync": "wheel hop, all four in phase",
+    "hop-front-rear": "wheel hop, front against rear",
+    "hop-left-right": "wheel hop, left against right",
+    "hop-warp": "wheel hop, diagonals against each other (warp)",
+    "bar": "half-bar mode: the energy is in the bars' torsion and inertia",
+    "hydraulic": "hydraulic mode: the energy is in the fluid and the gas",
+    "leakage": "pressure equalisation of the two circuits through the cross-piston leakage",
+    "non-oscillatory": "a real root: a relaxation without oscillation",
+}
+if set(MEANINGS) != set(LABELS):  # pragma: no cover - the core and this table must agree
+    raise ImportError(f"kds.modal.MEANINGS does not cover the core's labels {LABELS}")
 #: The coordinates of a mode shape (m, rad, rad, m, m, m, m).
 SHAPE_DOFS: tuple[str, ...] = tuple(_core.SHAPE_DOFS)
 #: The same coordinates as the paper's Table 1 prints them (rows of :meth:`ModalResult.to_frame`).
@@ -204,12 +231,17 @@ class ModalResult:
 
     def to_frame(self, numeric: bool = False, digits: int = 2) -> pd.DataFrame:
         """A table laid out like the paper's Table 1: one column per mode, rows ``f (Hz)``,
-        ``ζ`` and the seven shape entries (:data:`SHAPE_SYMBOLS`).
+        ``ζ``, ``τ (s)`` and the seven shape entries (:data:`SHAPE_SYMBOLS`).
+
+        A real root has no frequency or damping ratio to speak of: it prints its time constant
+        ``τ = −1/Re λ`` (``∞`` for λ = 0) and "—" for ``f`` and ``ζ``; a pair prints "—" for
+        ``τ``.
 
         Parameters
         ----------
         numeric : bool
-            Keep numbers (complex shapes) instead of the paper's printed form ``0.56 − 0.21i``.
+            Keep numbers (complex shapes; ``τ`` of every mode, the envelope's for a pair)
+            instead of the paper's printed form ``0.56 − 0.21i``.
         digits : int
             Decimals of the shape entries when printing.
 
@@ -219,17 +251,17 @@ class ModalResult:
         """
         import pandas as pd
 
-        rows = ["f (Hz)", "ζ", *SHAPE_SYMBOLS]
+        rows = ["f (Hz)", "ζ", "τ (s)", *SHAPE_SYMBOLS]
         data = {}
         for name, m in zip(self._column_names(), self.modes, strict=True):
             if numeric:
-                col: list[Any] = [m.frequency_hz, m.damping_ratio, *m.shape]
+                col: list[Any] = [m.frequency_hz, m.damping_ratio, m.time_constant_s, *m.shape]
             else:
-                col = [
-                    f"{m.frequency_hz:.3f}",
-                    f"{m.damping_ratio:.3f}",
-                    *(format_complex(c, digits) for c in m.shape),
-                ]
+                shape = [format_complex(c, digits) for c in m.shape]
+                if m.oscillatory:
+                    col = [f"{m.frequency_hz:.3f}", f"{m.damping_ratio:.3f}", "—", *shape]
+                else:
+                    col = ["—", "—", format_time_constant(m.time_constant_s), *shape]
             data[name] = col
         return pd.DataFrame(data, index=pd.Index(rows, name="mode"))
 
@@ -240,9 +272,14 @@ class ModalResult:
             out.append(
                 {
                     "label": m.label,
+                    "oscillatory": m.oscillatory,
                     "eigenvalue": [m.eigenvalue.real, m.eigenvalue.imag],
                     "frequency_hz": m.frequency_hz,
                     "damping_ratio": m.damping_ratio,
+                    # JSON has no infinity: the never-decaying root at 0 has none.
+                    "time_constant_s": (
+                        m.time_constant_s if math.isfinite(m.time_constant_s) else None
+                    ),
                     "shape": {
                         d: [c.real, c.imag] for d, c in zip(SHAPE_DOFS, m.shape, strict=True)
                     },
@@ -288,6 +325,30 @@ class Landscape(NamedTuple):
     def radius(self) -> float:
         """``r = 2π f_hi`` (rad/s), the top of the ``Im s`` axis."""
         return float(self.im[-1])
+
+
+def format_time_constant(seconds: float) -> str:
+    """A time constant as the reader wants it: ``∞``, ``237 s (4.0 min)``, ``0.013 s``."""
+    if math.isinf(seconds):
+        return "∞"
+    if seconds >= 60.0:
+        return f"{seconds:.0f} s ({seconds / 60.0:.1f} min)"
+    return f"{seconds:.3g} s"
+
+
+def describe(mode: Mode) -> str:
+    """What a mode is, in words: the frequency and damping of a pair, the time constant and
+    meaning of a real root (``leakage: τ = 237 s (4.0 min), pressure equalisation ...``)."""
+    if mode.oscillatory:
+        return (
+            f"{mode.label}: {mode.frequency_hz:.3f} Hz, ζ = {mode.damping_ratio:.3f} "
+            f"({MEANINGS[mode.label]})"
+        )
+    if mode.eigenvalue == 0:
+        meaning = "the neutral root: the fluid volume is conserved, so it never decays"
+    else:
+        meaning = MEANINGS[mode.label]
+    return f"{mode.label}: τ = {format_time_constant(mode.time_constant_s)}, {meaning}"
 
 
 def format_complex(z: complex, digits: int = 2) -> str:

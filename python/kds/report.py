@@ -17,30 +17,54 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tqdm import tqdm
 
-__all__ = ["Figure", "Table", "Section", "Report", "run_report"]
+if TYPE_CHECKING:
+    from kds.paper import Verdict
+
+__all__ = ["Figure", "Table", "Section", "Report", "run_report", "percent", "number"]
+
+
+def number(value: float, digits: int = 3) -> str:
+    """``value`` with ``digits`` decimals, never ``-0.000`` (a rounded zero has no sign)."""
+    return _formatted(value, f".{digits}f")
+
+
+def percent(new: float, old: float, digits: int = 1) -> str:
+    """The change from ``old`` to ``new`` as ``+7.5 %`` (``0.0 %``, never ``-0.0 %``)."""
+    text = number(100.0 * (new - old) / old, digits)
+    return f"{text if text.startswith('-') or float(text) == 0.0 else '+' + text} %"
 
 
 @dataclass
 class Figure:
-    """A matplotlib figure with the sentence that says what it shows (numbers included)."""
+    """A matplotlib figure with the sentence that says what it shows (numbers included), and
+    the verdict on the paper's figure it reproduces."""
 
     name: str
     figure: Any
     caption: str
+    paper: Verdict | None = None
 
 
 @dataclass
 class Table:
-    """A pandas DataFrame with its caption."""
+    """A pandas DataFrame with its caption.
+
+    A table with ``in_page=False`` is written to CSV only and linked (long tables); ``marked``
+    holds (row position, column) cells to highlight, ``notes`` a remark per row position.
+    """
 
     name: str
     frame: Any
     caption: str
     index: bool = True
+    in_page: bool = True
+    marked: set[tuple[int, str]] = field(default_factory=set)
+    #: Column → format of its numbers (default ``.4g``).
+    formats: dict[str, str] = field(default_factory=dict)
 
 
 @dataclass
@@ -54,7 +78,14 @@ class Section:
     tables: list[Table] = field(default_factory=list)
     #: The numbers the captions quote, by name (also written to summary.json).
     numbers: dict[str, float] = field(default_factory=dict)
+    #: Structured results for summary.json (JSON-ready: the paper comparison, ...).
+    data: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
+
+    @property
+    def verdicts(self) -> list[Verdict]:
+        """The verdicts on the paper's figures, in the order of this section's figures."""
+        return [f.paper for f in self.figures if f.paper is not None]
 
 
 @dataclass
@@ -78,13 +109,16 @@ class Report:
 
 
 SectionBuilder = Callable[[], Section]
+#: The page's opening HTML, or a function of the finished sections that writes it (so that it
+#: can quote their results).
+Preamble = str | Callable[[Sequence[Section]], str]
 
 
 def run_report(
     title: str,
     builders: Sequence[SectionBuilder],
     out_dir: str | Path,
-    preamble_html: str = "",
+    preamble_html: Preamble = "",
     progress: bool = True,
 ) -> Report:
     """Run every section builder, then write the report into ``out_dir``.
@@ -126,7 +160,7 @@ def _build(
     title: str,
     builders: Sequence[SectionBuilder],
     out: Path,
-    preamble_html: str,
+    preamble_html: Preamble,
     progress: bool,
 ) -> list[Section]:
     """Run the builders and write the whole report into ``out`` (the staging folder)."""
@@ -151,17 +185,14 @@ def _build(
             table.frame.to_csv(out / "tables" / f"{table.name}.csv", index=table.index)
         section.seconds = time.perf_counter() - t0
         sections.append(section)
-    (out / "summary.json").write_text(
-        json.dumps(
-            {
-                s.key: {"title": s.title, "seconds": s.seconds, "numbers": s.numbers}
-                for s in sections
-            },
-            indent=2,
-            default=float,
-        )
-    )
-    (out / "report.html").write_text(_render(title, preamble_html, sections), encoding="utf-8")
+    summary: dict[str, Any] = {}
+    for s in sections:
+        summary[s.key] = {"title": s.title, "seconds": s.seconds, "numbers": s.numbers, **s.data}
+        if s.verdicts:
+            summary[s.key]["paper_figures"] = [v.to_dict() for v in s.verdicts]
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=float))
+    preamble = preamble_html if isinstance(preamble_html, str) else preamble_html(sections)
+    (out / "report.html").write_text(_render(title, preamble, sections), encoding="utf-8")
     return sections
 
 
@@ -174,8 +205,53 @@ figcaption { font-size: 0.95em; color: #333; margin-top: 0.4em; }
 table { border-collapse: collapse; font-size: 0.85em; margin: 0.5em 0 1.5em; }
 td, th { border: 1px solid #ccd; padding: 2px 6px; text-align: right; }
 th { background: #f3f3f8; } .caption { font-size: 0.95em; margin-bottom: 0.2em; }
+td.off { background: #fde2c8; font-weight: 600; } td.text { text-align: left; }
+.paper { background: #f4f6fb; border-left: 4px solid #557; padding: 0.4em 0.8em;
+         font-size: 0.95em; margin: 0.3em 0 0; }
+.yes { color: #15692b; font-weight: 600; } .no { color: #a12020; font-weight: 600; }
 nav ul { columns: 2; } .timing { font-size: 0.85em; color: #555; }
 """
+
+
+def verdict_html(v: Verdict) -> str:
+    """The paper's claim of a figure and whether kds reproduces it, as a paragraph."""
+    from kds.paper import figures
+
+    claim = figures()[v.figure]
+    said = f"claims {html.escape(claim.claim)}" if claim.claim else "shows inputs only"
+    return (
+        f"<p class='paper'><b>Paper, Fig. {v.figure}</b> ({html.escape(claim.content)}) {said}. "
+        f"<b>kds:</b> <span class='{v.answer}'>{v.answer}</span> — {html.escape(v.evidence)}</p>"
+    )
+
+
+def table_html(t: Table) -> str:
+    """A table as HTML: numbers by the table's formats, marked cells highlighted."""
+    frame = t.frame
+    columns = list(frame.columns)
+    head = ([html.escape(str(frame.index.name or ""))] if t.index else []) + [
+        html.escape(str(c)) for c in columns
+    ]
+    rows = ["<tr>" + "".join(f"<th>{h}</th>" for h in head) + "</tr>"]
+    for i, (label, row) in enumerate(frame.iterrows()):
+        cells = [f"<th>{html.escape(str(label))}</th>"] if t.index else []
+        for c in columns:
+            value = row[c]
+            if isinstance(value, float):
+                text = "—" if value != value else _formatted(value, t.formats.get(c, ".4g"))
+                kind = ""
+            else:
+                text, kind = html.escape(str(value)), "text"
+            classes = " ".join(k for k in (kind, "off" if (i, c) in t.marked else "") if k)
+            cells.append(f"<td class='{classes}'>{text}</td>" if classes else f"<td>{text}</td>")
+        rows.append("<tr>" + "".join(cells) + "</tr>")
+    return "<table>" + "".join(rows) + "</table>"
+
+
+def _formatted(value: float, fmt: str) -> str:
+    """``format(value, fmt)`` without the sign of a zero (``-0.0`` and ``+0.0`` read ``0.0``)."""
+    text = format(value, fmt)
+    return text[1:] if text[:1] in "+-" and float(text) == 0.0 else text
 
 
 def _render(title: str, preamble_html: str, sections: Sequence[Section]) -> str:
@@ -197,13 +273,14 @@ def _render(title: str, preamble_html: str, sections: Sequence[Section]) -> str:
                 f"<p class='caption'>{html.escape(t.caption)} "
                 f"(<a href='tables/{t.name}.csv'>CSV</a>)</p>"
             )
-            parts.append(
-                t.frame.to_html(index=t.index, float_format=lambda v: f"{v:.4g}", border=0)
-            )
+            if t.in_page:
+                parts.append(table_html(t))
         for f in s.figures:
             parts.append(
                 f"<figure><img src='figures/{f.name}.png' alt='{html.escape(f.name)}'>"
-                f"<figcaption>{html.escape(f.caption)}</figcaption></figure>"
+                f"<figcaption>{html.escape(f.caption)}</figcaption>"
+                + (verdict_html(f.paper) if f.paper else "")
+                + "</figure>"
             )
         parts.append(f"<p class='timing'>Section computed in {s.seconds:.2f} s.</p>")
     parts.append("</body></html>")

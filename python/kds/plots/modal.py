@@ -11,6 +11,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, cast
 
 import numpy as np
+import numpy.typing as npt
 from matplotlib.figure import Figure
 
 from kds import _core, modal
@@ -72,35 +73,67 @@ def landscape(
     Z = np.where(np.isfinite(Z), Z, np.nanmin(Z[np.isfinite(Z)]))
     roots = np.array([m.eigenvalue for m in result.modes], dtype=complex)
     r = land.radius
+    # log|W| grows by tens of decades towards |s| = r and hides the dips at the roots: show it
+    # relative to its smooth background (a wide moving average over the grid), clipped to the
+    # percentiles where the dips are.
+    relative = Z - _smooth(Z, max(2, n // 8))
+    lo, hi = np.percentile(relative, [1.0, 99.0])
+    shown = np.clip(relative, lo, hi)
+    hz = 1.0 / (2 * math.pi)
     panels = ["surface", "contour"] if kind == "both" else [kind]
-    fig = Figure(figsize=(6.0 * len(panels), 5.0), layout="constrained")
+    fig = Figure(figsize=(4.8 * len(panels), 4.4), layout="constrained")
     for k, panel in enumerate(panels, start=1):
         if panel == "surface":
             ax3 = cast("Axes3D", fig.add_subplot(1, len(panels), k, projection="3d"))
-            ax3.plot_surface(RE, IM, Z, cmap="viridis", linewidth=0, antialiased=False)
-            z_roots = (
-                modal.log_abs_det(vehicle, roots, lines) / math.log(10)
-                if roots.size
-                else roots.real
+            ax3.plot_surface(
+                RE, IM * hz, shown, cmap="viridis", vmin=lo, vmax=hi, linewidth=0, rstride=1
             )
-            z_roots = np.where(np.isfinite(z_roots), z_roots, Z.min())
-            ax3.scatter(roots.real, roots.imag, z_roots, color="red", s=18, depthshade=False)
-            ax3.set_zlabel("log10 |W(s)|")
+            # The surface's value at each root is its clipped floor: mark them there.
+            ax3.scatter(
+                roots.real,
+                roots.imag * hz,
+                np.full(roots.shape, lo),
+                color="red",
+                s=22,
+                depthshade=False,
+                label="certified roots",
+            )
+            ax3.set_zlabel("log10|W| − background", fontsize=9, labelpad=2)
+            ax3.locator_params(nbins=5)
+            ax3.view_init(elev=35, azim=-60)
             ax = ax3
         else:
             ax = fig.add_subplot(1, len(panels), k)
-            cs = ax.contourf(RE, IM, Z, levels=40, cmap="viridis")
-            fig.colorbar(cs, ax=ax, label="log10 |W(s)|")
-            ax.plot(roots.real, roots.imag, "r+", ms=10, mew=1.5, label="roots")
+            cs = ax.contourf(RE, IM * hz, shown, levels=30, cmap="viridis", vmin=lo, vmax=hi)
+            fig.colorbar(cs, ax=ax, label="log10|W(s)| − smooth background")
+            ax.plot(roots.real, roots.imag * hz, "r+", ms=11, mew=1.8, label="certified roots")
             t = np.linspace(0, math.pi, 200)
-            ax.plot(r * np.cos(t), r * np.sin(t), "w--", lw=0.8, label=f"|s| = 2π·{band[1]:g} Hz")
+            ax.plot(
+                r * np.cos(t),
+                r * np.sin(t) * hz,
+                "w--",
+                lw=0.9,
+                label=f"band edge |s| = 2π·{band[1]:g} Hz",
+            )
             ax.set_xlim(land.re[0], land.re[-1])
-            ax.set_ylim(land.im[0], land.im[-1])
-            ax.legend(loc="lower left", fontsize=8)
-        ax.set_xlabel("Re s (1/s)")
-        ax.set_ylabel("Im s (rad/s)")
-    fig.suptitle(f"{vehicle.suspension} vehicle, {lines} lines: log|det(Â(s) − sI)|")
+            ax.set_ylim(land.im[0] * hz, land.im[-1] * hz)
+            ax.legend(loc="upper left", fontsize=9)
+        ax.tick_params(labelsize=9)
+        ax.set_xlabel("Re s (1/s)", fontsize=10)
+        ax.set_ylabel("Im s / 2π (Hz)", fontsize=10)
+    fig.suptitle(
+        f"{vehicle.suspension} vehicle, {lines} lines: log10|det(Â(s) − sI)| on a {n} × {n} grid "
+        f"(relative to its smooth background)",
+        fontsize=11,
+    )
     return fig
+
+
+def _smooth(z: npt.NDArray[np.float64], half: int) -> npt.NDArray[np.float64]:
+    """A moving average of ``z`` over (2 half + 1)² points (edges: the points inside)."""
+    from scipy.ndimage import uniform_filter  # type: ignore[import-untyped, unused-ignore]
+
+    return np.asarray(uniform_filter(z, size=2 * half + 1, mode="nearest"), dtype=float)
 
 
 def mode_shapes(result: ModalResult, which: Sequence[int] | None = None, ncols: int = 4) -> Figure:
@@ -135,18 +168,38 @@ def mode_shapes(result: ModalResult, which: Sequence[int] | None = None, ncols: 
         raise InvalidInputError.of("which", "selects no mode to draw")
     ncols = max(1, min(ncols, len(chosen)))
     nrows = math.ceil(len(chosen) / ncols)
-    fig = Figure(figsize=(3.2 * ncols, 2.6 * nrows), layout="constrained")
+    fig = Figure(figsize=(2.4 * ncols, 2.3 * nrows + 0.7), layout="constrained")
     x = np.arange(len(SHAPE_SYMBOLS))
+    body, wheels = "tab:blue", "tab:orange"
     for k, m in enumerate(chosen):
         ax = fig.add_subplot(nrows, ncols, k + 1)
         shape = np.asarray(m.shape)
         pivot = shape[np.argmax(np.abs(shape))]
         aligned = shape * (abs(pivot) / pivot if pivot != 0 else 1.0)
-        ax.bar(x, aligned.real, color=["C0"] * 3 + ["C1"] * 4)
+        ax.bar(x, aligned.real, color=[body] * 3 + [wheels] * 4)
         ax.plot(x, np.abs(aligned), "k.", ms=5)
         ax.axhline(0, color="k", lw=0.6)
-        ax.set_xticks(x, SHAPE_SYMBOLS)
+        ax.set_xticks(x, SHAPE_SYMBOLS, fontsize=9)
+        ax.tick_params(axis="y", labelsize=8)
         ax.set_ylim(-1.1, 1.1)
-        ax.set_title(f"{m.label}: {m.frequency_hz:.2f} Hz, ζ = {m.damping_ratio:.2f}", fontsize=9)
-    fig.suptitle(f"{result.suspension} vehicle, mode shapes ({result.method})")
+        ax.set_title(f"{m.label}\n{m.frequency_hz:.2f} Hz, ζ = {m.damping_ratio:.2f}", fontsize=9)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    fig.legend(
+        handles=[
+            Patch(color=body, label="body: z_s (m), pitch θ, roll φ (rad)"),
+            Patch(color=wheels, label="wheels z_A..z_D (m): A, B front, C, D rear; A, C left"),
+            Line2D([], [], color="k", marker=".", ls="none", label="|entry| (magnitude)"),
+        ],
+        loc="outside lower center",
+        ncols=3,
+        fontsize=8,
+        frameon=False,
+    )
+    fig.suptitle(
+        f"{result.suspension} vehicle, mode shapes ({result.method}): real part of each entry "
+        "(bars), shape turned so its largest entry is +1",
+        fontsize=10,
+    )
     return fig

@@ -6,16 +6,19 @@ plotted in degrees, deflections in mm, forces in kN.
 
 - Fig. 6: :func:`lateral_acceleration_inputs` (fishhook and slalom a_y);
 - Figs. 7–8: :func:`roll_comparison` (roll angle and rate, VCS vs VKDS) per manoeuvre;
-- Figs. 9–10: :func:`pressure_sweep_roll` (roll at P_0 = 20/30/40 bar);
-- Figs. 11–12: :func:`warp_response` (deflection at A and D, and roll, under warp);
+- Fig. 9: :func:`pressure_sweep_panels` of :func:`pressure_sweep_roll` (roll at three P_0,
+  with the VCS for reference);
+- Figs. 11–12: :func:`warp_response` (deflection at A and D, roll angle and rate, under warp);
 - Figs. 13–14: :func:`bump_inputs` and :func:`tyre_forces` (the four dynamic tyre forces).
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import cast
 
 import numpy as np
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from kds.scenarios import G, Scenario, fishhook, slalom
@@ -24,6 +27,7 @@ from kds.simulation import SimResult
 __all__ = [
     "bump_inputs",
     "lateral_acceleration_inputs",
+    "pressure_sweep_panels",
     "pressure_sweep_roll",
     "roll_comparison",
     "tyre_forces",
@@ -72,35 +76,72 @@ def roll_comparison(results: list[SimResult] | tuple[SimResult, ...], title: str
     return fig
 
 
-def pressure_sweep_roll(sweep: Mapping[float, SimResult], title: str = "") -> Figure:
-    """Figs. 9–10: the VKDS roll angle (deg) at each oil pressure P_0 (legend in bar)."""
-    fig = Figure(figsize=(6.4, 3.4), layout="constrained")
-    ax = fig.subplots()
+def pressure_sweep_roll(
+    sweep: Mapping[float, SimResult],
+    title: str = "",
+    reference: SimResult | None = None,
+    ax: Axes | None = None,
+) -> Figure:
+    """Figs. 9–10: the VKDS roll angle (deg) at each oil pressure P_0 (legend in bar), with a
+    reference run (the VCS, "anti-roll bar") in black when given; drawn on ``ax`` if given."""
+    if ax is None:
+        fig = Figure(figsize=(6.4, 3.4), layout="constrained")
+        ax = fig.subplots()
+    else:
+        fig = cast(Figure, ax.figure)
+    if reference is not None:
+        ax.plot(
+            reference.t,
+            np.degrees(reference["roll"]),
+            color="k",
+            lw=2.2,
+            alpha=0.45,
+            label=f"{_label(reference)} (anti-roll bar)",
+        )
     for (p0, r), ls in zip(sorted(sweep.items()), ("-", "--", "-.", ":") * 4):
-        ax.plot(r.t, np.degrees(r["roll"]), ls=ls, label=f"P_0 = {p0 / 1e5:g} bar")
+        ax.plot(r.t, np.degrees(r["roll"]), ls=ls, label=f"VKDS, P_0 = {p0 / 1e5:g} bar")
     ax.set(
         xlabel="time (s)", ylabel="roll angle (deg)", title=title or "roll angle vs oil pressure"
     )
     ax.grid(alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=9)
     return fig
 
 
-def warp_response(results: list[SimResult] | tuple[SimResult, ...]) -> Figure:
-    """Figs. 11–12: suspension deflection at A and D (mm) and roll angle (deg) under warp."""
-    fig = Figure(figsize=(6.4, 7.0), layout="constrained")
-    axes = fig.subplots(3, 1, sharex=True)
-    for r in results:
-        style = _STYLE.get(r.vehicle.suspension, {})
-        axes[0].plot(r.t, 1e3 * r["deflection_A"], label=_label(r), **style)
-        axes[1].plot(r.t, 1e3 * r["deflection_D"], label=_label(r), **style)
-        axes[2].plot(r.t, np.degrees(r["roll"]), label=_label(r), **style)
-    axes[0].set(ylabel="deflection A (mm)", title="(a) suspension deflection, front left")
-    axes[1].set(ylabel="deflection D (mm)", title="(b) suspension deflection, rear right")
-    axes[2].set(xlabel="time (s)", ylabel="roll angle (deg)", title="(c) roll angle")
-    for ax in axes:
+def pressure_sweep_panels(
+    sweeps: Mapping[str, Mapping[float, SimResult]],
+    references: Mapping[str, SimResult] | None = None,
+) -> Figure:
+    """Fig. 9: one panel of :func:`pressure_sweep_roll` per manoeuvre ((a) fishhook, (b)
+    slalom), each with its reference run (the VCS)."""
+    fig = Figure(figsize=(6.4, 3.2 * len(sweeps)), layout="constrained")
+    axes = fig.subplots(len(sweeps), 1, squeeze=False)[:, 0]
+    for ax, (name, sweep), tag in zip(axes, sweeps.items(), "abcdefgh"):
+        reference = (references or {}).get(name)
+        pressure_sweep_roll(sweep, f"({tag}) {name}", reference, ax=ax)
+    return fig
+
+
+def warp_response(results: list[SimResult] | tuple[SimResult, ...], roll: bool = True) -> Figure:
+    """Figs. 11–12: suspension deflection at A and D (mm) under warp, and (``roll=True``) the
+    roll angle (deg) and roll rate (deg/s)."""
+    panels = 4 if roll else 2
+    fig = Figure(figsize=(6.4, 2.3 * panels), layout="constrained")
+    axes = fig.subplots(panels, 1, sharex=True)
+    channels = [
+        ("deflection_A", 1e3, "deflection A (mm)", "(a) suspension deflection, front left"),
+        ("deflection_D", 1e3, "deflection D (mm)", "(b) suspension deflection, rear right"),
+        ("roll", np.degrees(1.0), "roll angle (deg)", "(c) roll angle"),
+        ("roll_rate", np.degrees(1.0), "roll rate (deg/s)", "(d) roll velocity"),
+    ][:panels]
+    for ax, (channel, scale, ylabel, title) in zip(axes, channels, strict=True):
+        for r in results:
+            style = _STYLE.get(r.vehicle.suspension, {})
+            ax.plot(r.t, scale * r[channel], label=_label(r), **style)
+        ax.set(ylabel=ylabel, title=title)
         ax.grid(alpha=0.3)
-        ax.legend()
+        ax.legend(fontsize=9)
+    axes[-1].set_xlabel("time (s)")
     return fig
 
 

@@ -15,8 +15,8 @@ pub mod search;
 pub use characteristic::{a_hat, lumped_poles, Eval, Lines, ModalSystem, MAX_DIM};
 pub use landscape::{Landscape, DEFAULT_GRID};
 pub use modes::{
-    eig_modes, eigen, mode_at, modes_at, EnergyShares, Mode, ModeLabel, SHAPE_DOFS, SHAPE_SYMBOLS,
-    ZERO_ROOT,
+    assign_labels, eig_modes, eigen, mode_at, modes_at, EnergyShares, Mode, ModeLabel, SHAPE_DOFS,
+    SHAPE_SYMBOLS, ZERO_ROOT,
 };
 pub use search::{det_search, search, SearchOptions, SearchResult, DEFAULT_BAND_HZ, MIN_GRID};
 

@@ -2,11 +2,12 @@
 //! what each mode is — its shape on the seven mechanical coordinates, its stored-energy shares
 //! and its label.
 
-use super::characteristic::{Lines, ModalSystem, ONE, ZERO};
+use super::characteristic::{Lines, ModalSystem, ZERO};
 use crate::error::{KdsError, Result};
 use crate::linear::balance;
 use crate::model::{Model, BETA, P_A1, Q_FT, WHEEL};
 use crate::params::Suspension;
+use nalgebra::DMatrix;
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;
 
@@ -32,13 +33,15 @@ pub enum ModeLabel {
     HopFrontRear,
     HopLeftRight,
     HopWarp,
+    Bar,
     Hydraulic,
+    Leakage,
     NonOscillatory,
 }
 
 impl ModeLabel {
     /// Every label, in the order of [`ModeLabel::NAMES`].
-    pub const ALL: [ModeLabel; 9] = [
+    pub const ALL: [ModeLabel; 11] = [
         ModeLabel::Bounce,
         ModeLabel::Pitch,
         ModeLabel::Roll,
@@ -46,11 +49,13 @@ impl ModeLabel {
         ModeLabel::HopFrontRear,
         ModeLabel::HopLeftRight,
         ModeLabel::HopWarp,
+        ModeLabel::Bar,
         ModeLabel::Hydraulic,
+        ModeLabel::Leakage,
         ModeLabel::NonOscillatory,
     ];
     /// The label names (exported to Python as `MODE_LABELS`).
-    pub const NAMES: [&'static str; 9] = [
+    pub const NAMES: [&'static str; 11] = [
         "bounce",
         "pitch",
         "roll",
@@ -58,13 +63,20 @@ impl ModeLabel {
         "hop-front-rear",
         "hop-left-right",
         "hop-warp",
+        "bar",
         "hydraulic",
+        "leakage",
         "non-oscillatory",
     ];
 
     /// The label's name.
     pub fn name(self) -> &'static str {
         Self::NAMES[self as usize]
+    }
+
+    /// True for the labels of real roots (no oscillation).
+    pub fn is_real_root(self) -> bool {
+        matches!(self, ModeLabel::Leakage | ModeLabel::NonOscillatory)
     }
 
     /// The label called `name`.
@@ -153,7 +165,17 @@ impl Mode {
 
     /// True for a complex pair.
     pub fn is_oscillatory(&self) -> bool {
-        self.label != ModeLabel::NonOscillatory
+        !self.label.is_real_root()
+    }
+
+    /// −1/Re λ (s): the time in which a real root decays by 1/e, or the envelope of a pair;
+    /// infinite for λ = 0, which never decays.
+    pub fn time_constant_s(&self) -> f64 {
+        if self.eigenvalue.re == 0.0 {
+            f64::INFINITY
+        } else {
+            -1.0 / self.eigenvalue.re
+        }
     }
 }
 
@@ -279,24 +301,153 @@ fn normalized_shape(q: &[C64]) -> [C64; 7] {
     shape
 }
 
-/// The label of a mode from its root, energy shares and kinetic energies.
-fn label_of(real: bool, e: &EnergyShares, kin: &[f64], wheels: &[C64]) -> ModeLabel {
-    if real {
-        ModeLabel::NonOscillatory
-    } else if e.bars + e.fluid > 0.5 {
-        ModeLabel::Hydraulic
-    } else if kin[0] + kin[1] + kin[2] >= (0..4).map(|i| kin[WHEEL + i]).sum::<f64>() {
-        // Body modes by the largest kinetic energy: θ, φ weighted by their inertia (lever arm).
-        if kin[0] >= kin[1] && kin[0] >= kin[2] {
-            ModeLabel::Bounce
-        } else if kin[1] >= kin[2] {
-            ModeLabel::Pitch
+/// The label of a mode from its root, energy shares, kinetic energies and amplitudes; the
+/// body and wheel labels are provisional until [`assign_labels`] makes them one-to-one.
+fn label_of(lam: C64, e: &EnergyShares, kin: &[f64], v: &ModeVector) -> ModeLabel {
+    let wheels = &v.q[WHEEL..WHEEL + 4];
+    if is_real(lam) {
+        // Fluid moving across the pistons from one circuit to the other: the accumulator
+        // pressures move against each other, and the fluid holds the energy.
+        let opposed = (v.accumulators[0] * v.accumulators[1].conj()).re < 0.0;
+        if lam.norm() >= ZERO_ROOT && e.fluid > 0.5 && opposed {
+            ModeLabel::Leakage
         } else {
-            ModeLabel::Roll
+            ModeLabel::NonOscillatory
         }
+    } else if e.bars + e.fluid > 0.5 {
+        if e.bars >= e.fluid {
+            ModeLabel::Bar
+        } else {
+            ModeLabel::Hydraulic
+        }
+    } else if kin[0] + kin[1] + kin[2] >= (0..4).map(|i| kin[WHEEL + i]).sum::<f64>() {
+        best_label(&body_scores(kin), &BODY_LABELS)
     } else {
-        wheel_pattern(wheels)
+        best_label(&wheel_scores(wheels), &WHEEL_LABELS)
     }
+}
+
+/// The body labels, in the order of [`body_scores`].
+const BODY_LABELS: [ModeLabel; 3] = [ModeLabel::Bounce, ModeLabel::Pitch, ModeLabel::Roll];
+/// The wheel labels, in the order of the sign patterns of [`wheel_scores`].
+const WHEEL_LABELS: [ModeLabel; 4] = [
+    ModeLabel::HopSync,
+    ModeLabel::HopFrontRear,
+    ModeLabel::HopLeftRight,
+    ModeLabel::HopWarp,
+];
+
+/// Shares of the body's kinetic energy in z_s, θ and φ (the inertias act as the lever arms).
+fn body_scores(kin: &[f64]) -> Vec<f64> {
+    let total: f64 = kin[..3].iter().sum();
+    kin[..3]
+        .iter()
+        .map(|k| if total > 0.0 { k / total } else { 0.0 })
+        .collect()
+}
+
+/// The share of the wheel motion [A, B, C, D] in each sign pattern (++++, ++−−, +−+−, +−−+):
+/// the squared projections on the orthogonal Hadamard basis, summing to 1.
+fn wheel_scores(w: &[C64]) -> Vec<f64> {
+    const PATTERNS: [[f64; 4]; 4] = [
+        [1.0, 1.0, 1.0, 1.0],
+        [1.0, 1.0, -1.0, -1.0],
+        [1.0, -1.0, 1.0, -1.0],
+        [1.0, -1.0, -1.0, 1.0],
+    ];
+    let norm: f64 = w.iter().map(|c| c.norm_sqr()).sum();
+    PATTERNS
+        .iter()
+        .map(|p| {
+            let proj: C64 = p.iter().zip(w).map(|(a, b)| b * *a).sum();
+            if norm > 0.0 {
+                proj.norm_sqr() / (4.0 * norm)
+            } else {
+                0.0
+            }
+        })
+        .collect()
+}
+
+fn best_label(scores: &[f64], labels: &[ModeLabel]) -> ModeLabel {
+    let k = (0..scores.len())
+        .max_by(|&i, &j| scores[i].total_cmp(&scores[j]))
+        .unwrap_or(0);
+    labels[k]
+}
+
+/// Makes the body labels (bounce, pitch, roll) and the wheel labels (the four hops) one-to-one
+/// among `modes`: each group's labels go to the modes whose shapes fit them best in total, so a
+/// design sweep never names two modes "hop-left-right" and none "hop-warp". A group with more
+/// modes than labels gives every label once, to the best-fitting modes, and the rest keep their
+/// own best label.
+pub fn assign_labels(model: &Model, modes: &mut [Mode]) {
+    let mass = model.mass_matrix();
+    let groups: [(&[ModeLabel], fn(&Mode, &DMatrix<f64>) -> Vec<f64>); 2] = [
+        (&BODY_LABELS, |m, mass| {
+            let kin: Vec<f64> = (0..3)
+                .map(|j| mass[(j, j)] * m.shape[j].norm_sqr())
+                .collect();
+            body_scores(&kin)
+        }),
+        (&WHEEL_LABELS, |m, _| {
+            wheel_scores(&m.shape[WHEEL..WHEEL + 4])
+        }),
+    ];
+    for (labels, score) in groups {
+        let members: Vec<usize> = (0..modes.len())
+            .filter(|&i| labels.contains(&modes[i].label))
+            .collect();
+        let scores: Vec<Vec<f64>> = members.iter().map(|&i| score(&modes[i], &mass)).collect();
+        for (&i, choice) in members.iter().zip(one_to_one(&scores)) {
+            modes[i].label = labels[choice];
+        }
+    }
+}
+
+/// For each row of `scores` (mode × label) the label it gets: as many rows as possible get
+/// distinct labels, and among such assignments the one of largest total score (an exact
+/// dynamic programme over the subsets of labels; there are at most four). Rows left without
+/// a distinct label take their best one.
+fn one_to_one(scores: &[Vec<f64>]) -> Vec<usize> {
+    let n = scores.len();
+    let k = scores.first().map_or(0, Vec::len);
+    let full = 1usize << k;
+    // value[i][mask]: best (labels given, score) over rows i.. with the labels in mask taken.
+    let mut value = vec![vec![(0usize, 0.0f64); full]; n + 1];
+    let mut pick = vec![vec![None; full]; n];
+    for i in (0..n).rev() {
+        for mask in 0..full {
+            let mut best = value[i + 1][mask];
+            let mut choice = None;
+            for l in (0..k).filter(|l| mask & (1 << l) == 0) {
+                let (count, total) = value[i + 1][mask | (1 << l)];
+                let candidate = (count + 1, total + scores[i][l]);
+                if candidate.0 > best.0 || (candidate.0 == best.0 && candidate.1 > best.1) {
+                    best = candidate;
+                    choice = Some(l);
+                }
+            }
+            value[i][mask] = best;
+            pick[i][mask] = choice;
+        }
+    }
+    let mut mask = 0;
+    let mut out = Vec::with_capacity(n);
+    for (i, row) in scores.iter().enumerate() {
+        match pick[i][mask] {
+            Some(l) => {
+                mask |= 1 << l;
+                out.push(l);
+            }
+            None => out.push(
+                (0..k)
+                    .max_by(|&a, &b| row[a].total_cmp(&row[b]))
+                    .unwrap_or(0),
+            ),
+        }
+    }
+    out
 }
 
 fn build_mode(model: &Model, lam: C64, v: &ModeVector, sys: &ModalSystem) -> Mode {
@@ -312,35 +463,8 @@ fn build_mode(model: &Model, lam: C64, v: &ModeVector, sys: &ModalSystem) -> Mod
     } else {
         lam
     };
-    let label = label_of(real, &energy, &kin, &q[WHEEL..WHEEL + 4]);
+    let label = label_of(lam, &energy, &kin, v);
     Mode::new(lam, normalized_shape(q), label, energy)
-}
-
-/// The Hadamard pattern [A, B, C, D] the wheel motion projects on most.
-fn wheel_pattern(w: &[C64]) -> ModeLabel {
-    let k = (0..4)
-        .max_by(|&i, &j| w[i].norm().total_cmp(&w[j].norm()))
-        .unwrap_or(0);
-    let rot = if w[k].norm() > 0.0 {
-        w[k].conj() / w[k].norm()
-    } else {
-        ONE
-    };
-    let r: Vec<f64> = w.iter().map(|c| (c * rot).re).collect();
-    let patterns = [
-        ([1.0, 1.0, 1.0, 1.0], ModeLabel::HopSync),
-        ([1.0, 1.0, -1.0, -1.0], ModeLabel::HopFrontRear),
-        ([1.0, -1.0, 1.0, -1.0], ModeLabel::HopLeftRight),
-        ([1.0, -1.0, -1.0, 1.0], ModeLabel::HopWarp),
-    ];
-    let mut best = (f64::NEG_INFINITY, ModeLabel::HopSync);
-    for (p, label) in patterns {
-        let proj: f64 = p.iter().zip(&r).map(|(a, b)| a * b).sum::<f64>().abs();
-        if proj > best.0 {
-            best = (proj, label);
-        }
-    }
-    best.1
 }
 
 /// Eigenvalues and eigenvectors (columns) of the linear A, from faer.
@@ -386,5 +510,27 @@ pub fn eig_modes(model: &Model) -> Result<Vec<Mode>> {
         modes.push(build_mode(model, *lam, &mv, &sys));
     }
     modes.sort_by(|a, b| a.eigenvalue.norm().total_cmp(&b.eigenvalue.norm()));
+    assign_labels(model, &mut modes);
     Ok(modes)
+}
+
+#[cfg(test)]
+mod label_tests {
+    use super::one_to_one;
+
+    #[test]
+    fn one_to_one_takes_the_best_total_not_each_rows_best() {
+        // Both rows like label 0 best; the second likes label 1 almost as well.
+        let scores = vec![vec![0.9, 0.1], vec![0.8, 0.7]];
+        assert_eq!(one_to_one(&scores), vec![0, 1]);
+        let scores = vec![vec![0.6, 0.5], vec![0.9, 0.1]];
+        assert_eq!(one_to_one(&scores), vec![1, 0]);
+    }
+
+    #[test]
+    fn more_rows_than_labels_give_every_label_once_and_the_rest_their_best() {
+        let scores = vec![vec![0.9, 0.1], vec![0.2, 0.8], vec![0.6, 0.4]];
+        assert_eq!(one_to_one(&scores), vec![0, 1, 0]);
+        assert!(one_to_one(&[]).is_empty());
+    }
 }

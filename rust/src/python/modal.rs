@@ -180,6 +180,11 @@ impl PyMode {
     fn oscillatory(&self) -> bool {
         self.inner.is_oscillatory()
     }
+    /// −1/Re λ (s): the 1/e decay time of a real root (or of a pair's envelope); inf for λ = 0.
+    #[getter]
+    fn time_constant_s(&self) -> f64 {
+        self.inner.time_constant_s()
+    }
     /// This mode's shape, label and energy shares at another eigenvalue (the paper method's
     /// Nelder–Mead roots carry the matching certified mode's).
     fn with_eigenvalue(&self, eigenvalue: &Bound<'_, PyAny>) -> PyResult<Self> {
@@ -441,7 +446,9 @@ fn modal_search(
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
     let opts = SearchOptions { f_lo, f_hi, grid };
     let inner = &model.inner;
-    let res = interruptible(py, || modal::det_search(inner, lines, &opts))?;
+    let mut res = interruptible(py, || modal::det_search(inner, lines, &opts))?;
+    // The labels one-to-one over the band's modes, as eig_modes makes them over all.
+    modal::assign_labels(inner, &mut res.modes);
     Ok(PySearchResult { inner: res })
 }
 

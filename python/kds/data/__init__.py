@@ -1,0 +1,1 @@
+"""The paper's published results, as data (read by :mod:`kds.paper`)."""
