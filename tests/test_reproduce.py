@@ -90,7 +90,7 @@ def test_manoeuvre_numbers_equal_the_api(summary, report_dir):
         peak = math.degrees(np.max(np.abs(run["roll"])))
         assert numbers[f"fishhook_peak_roll_deg_{tag}"] == pytest.approx(peak, rel=1e-9)
     text = (report_dir / "report.html").read_text(encoding="utf-8")
-    assert f"VKDS {numbers['fishhook_peak_roll_deg_VKDS']:.3g} °" in text
+    assert f"VKDS {numbers['fishhook_peak_roll_deg_VKDS']:.2f}°" in text
 
 
 def test_ride_numbers_equal_the_api(summary):
@@ -147,7 +147,7 @@ def test_the_paper_is_beside_kds_for_table_1_and_every_figure(summary, report_di
         and fishhook["fishhook_residual_roll_rate_deg_s_VKDS"]
         < fishhook["fishhook_residual_roll_rate_deg_s_VCS"]
     )
-    assert f"{fishhook['fishhook_peak_roll_deg_VKDS']:.2f} °" in verdicts[7]["evidence"]
+    assert f"{fishhook['fishhook_peak_roll_deg_VKDS']:.2f}°" in verdicts[7]["evidence"]
 
 
 def test_the_page_shows_summaries_not_raw_dumps(report_dir):

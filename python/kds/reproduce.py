@@ -18,6 +18,7 @@ import numpy.typing as npt
 import pandas as pd
 
 from kds import modal, paper, ride, road, scenarios
+from kds._typing import VehicleLike
 from kds.modal import ModalResult
 from kds.paper import Verdict
 from kds.parameters import PARAMETERS, used_parameters
@@ -27,7 +28,6 @@ from kds.plots import time as time_plots
 from kds.report import Figure, Report, Section, Table, number, percent, run_report
 from kds.scenarios import Scenario
 from kds.simulation import SimResult, SimulationWarning, pressure_sweep, simulate_batch
-from kds._typing import VehicleLike
 from kds.vehicle import Vehicle
 
 __all__ = ["Options", "reproduce", "ASSUMPTIONS", "SECTIONS", "SectionSpec", "sweep_pressures"]
@@ -92,13 +92,18 @@ def _peak(values: npt.ArrayLike) -> float:
     return float(np.max(np.abs(values)))
 
 
+def _quantity(value: float, digits: int, unit: str) -> str:
+    """``4.50°``, ``16.4 °/s``: a number with its unit (the degree sign without a space)."""
+    return f"{number(value, digits)}{'' if unit == '°' else ' '}{unit}"
+
+
 def _compare(
     numbers: dict[str, float], what: str, unit: str, by_tag: dict[str, float], digits: int
 ) -> str:
     """'VCS x unit, VKDS y unit (±z %)' with the numbers recorded under ``what_<tag>``."""
     for tag, value in by_tag.items():
         numbers[f"{what}_{tag}"] = value
-    text = ", ".join(f"{tag} {number(value, digits)} {unit}" for tag, value in by_tag.items())
+    text = ", ".join(f"{tag} {_quantity(value, digits, unit)}" for tag, value in by_tag.items())
     if "VCS" in by_tag and "VKDS" in by_tag:
         text += f" ({percent(by_tag['VKDS'], by_tag['VCS'])})"
     return text
@@ -121,7 +126,7 @@ def _smaller(by_tag: Mapping[str, float], what: str, unit: str, digits: int) -> 
         raise ValueError("both vehicles are needed")  # callers check _both first
     vcs, vkds = pair
     return vkds < (1.0 - NEARLY_EQUAL) * vcs, (
-        f"{what} {number(vkds, digits)} {unit} vs {number(vcs, digits)} {unit} "
+        f"{what} {_quantity(vkds, digits, unit)} vs {_quantity(vcs, digits, unit)} "
         f"({percent(vkds, vcs)})"
     )
 
@@ -337,7 +342,8 @@ def _landscape_figure(vkds: Vehicle, options: Options, section: Section) -> Figu
         f"the upper s-plane up to 30 Hz ({n} × {n} grid), shown relative to its smooth "
         "background (a moving average over an eighth of the grid) so that the dips at the "
         "roots stand out; colours clipped to the 1–99 % percentiles; red: the certified roots "
-        "(on the surface: at its clipped floor).",
+        "(on the surface: at its clipped floor); the bright bumps on the real axis are poles of "
+        "the chamber admittance Y(s).",
         verdict,
     )
 
@@ -699,7 +705,8 @@ def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section
             f"Temporal displacement PSD of the four wheel inputs at {speed:g} km/h, classes A–D "
             f"({duration:g} s of road each, {vehicle.suspension} wheelbase, seed 0, Welch), with "
             f"the ISO 8608 line G_d(f/v)/v and the synthesis band {road.BAND[0]:g}–"
-            f"{road.BAND[1]:g} cycles/m ({f_lo:.2f}–{f_hi:.1f} Hz) shaded. Over "
+            f"{road.BAND[1]:g} cycles/m ({f_lo:.2f}–{f_hi:.1f} Hz) shaded; each rear wheel runs in its "
+            "front wheel's track, so C lies on A and D on B. Over "
             f"{2 * f_lo:.2f}–{0.5 * f_hi:.1f} Hz the estimate is on average (geometric mean) "
             f"this multiple of the ISO line: {summary}.",
             Verdict(

@@ -98,9 +98,10 @@ def landscape(
                 depthshade=False,
                 label="certified roots",
             )
-            ax3.set_zlabel("log10|W| − background", fontsize=9, labelpad=2)
+            ax3.set_title("(a) surface (the colour scale of (b))", fontsize=10)
             ax3.locator_params(nbins=5)
-            ax3.view_init(elev=35, azim=-60)
+            # From the stable side (Re s > 0 behind): the dips open towards the viewer.
+            ax3.view_init(elev=40, azim=-120)
             ax = ax3
         else:
             ax = fig.add_subplot(1, len(panels), k)
@@ -118,6 +119,7 @@ def landscape(
             ax.set_xlim(land.re[0], land.re[-1])
             ax.set_ylim(land.im[0] * hz, land.im[-1] * hz)
             ax.legend(loc="upper left", fontsize=9)
+            ax.set_title("(b) contour map", fontsize=10)
         ax.tick_params(labelsize=9)
         ax.set_xlabel("Re s (1/s)", fontsize=10)
         ax.set_ylabel("Im s / 2π (Hz)", fontsize=10)

@@ -15,6 +15,7 @@ from kds.ride import COMFORT_BANDS
 
 if TYPE_CHECKING:
     import pandas as pd
+    from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
 __all__ = ["rms_vs_speed", "road_psd", "temporal_road_psd"]
@@ -103,14 +104,21 @@ def temporal_road_psd(psds: Mapping[str, pd.DataFrame], speed_kmh: float) -> Fig
     ncols = 2 if len(psds) > 1 else 1
     nrows = -(-len(psds) // ncols)
     fig = Figure(figsize=(9.6, 3.5 * nrows), layout="constrained")
-    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True).ravel()
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True).ravel()
     for ax, (c, df) in zip(axes, psds.items(), strict=False):
         f = df.index.to_numpy()
         keep = f > 0
         for col, (name, ls) in _WHEELS.items():
             ax.loglog(f[keep], df[col].to_numpy()[keep], lw=0.9, ls=ls, label=name)
-        ax.loglog(f[keep], df["iso"].to_numpy()[keep], color="k", lw=1.6, label="ISO 8608 line")
-        ax.axvspan(f_lo, f_hi, color="0.85", alpha=0.35, lw=0, label="synthesis band")
+        iso = df["iso"].to_numpy()
+        ax.loglog(f[keep], iso[keep], color="k", lw=1.6, label="ISO 8608 line")
+        for edge in (f_lo, f_hi):
+            ax.axvline(edge, color="0.3", ls=(0, (4, 3)), lw=1.0)
+        ax.axvspan(f_lo, f_hi, color="0.9", alpha=0.5, lw=0, label="synthesis band")
+        # Beyond the band the synthesized road has no content: show the band's decades only.
+        in_band = keep & (f >= f_lo) & (f <= f_hi)
+        if in_band.any():
+            ax.set_ylim(float(iso[in_band].min()) / 30.0, float(iso[in_band].max()) * 10.0)
         ax.set_title(f"class {c} ({ROAD_NAMES.get(c, c)})", fontsize=11)
         ax.grid(alpha=0.3, which="both", lw=0.4)
         ax.tick_params(labelsize=10)
@@ -127,6 +135,29 @@ def temporal_road_psd(psds: Mapping[str, pd.DataFrame], speed_kmh: float) -> Fig
         fontsize=11,
     )
     return fig
+
+
+def _comfort_bands(ax: Axes, sub: pd.DataFrame, top: float) -> None:
+    """Shade the ISO 2631-1 bands and name each at the end of the panel (slowest or fastest
+    speed) where the curves do not pass through its label."""
+    slow, fast = float(sub["speed_kmh"].min()), float(sub["speed_kmh"].max())
+    at = {x: sub.loc[sub["speed_kmh"] == x, "spectral"].to_numpy(dtype=float) for x in (slow, fast)}
+    height = 0.07 * 1.15 * top  # about one line of 9 pt text on the panel
+    for j, (lo, hi, name) in enumerate(COMFORT_BANDS):
+        if lo > 1.15 * top:
+            break
+        ax.axhspan(lo, min(hi, 10.0), color="0.5", alpha=0.05 + 0.03 * j, lw=0)
+        clear = {x: not np.any((v > lo - 0.2 * height) & (v < lo + height)) for x, v in at.items()}
+        x = slow if clear[slow] or not clear[fast] else fast
+        ax.text(
+            x,
+            lo,
+            f" {name} " if x == slow else f"{name} ",
+            fontsize=9,
+            ha="left" if x == slow else "right",
+            va="bottom",
+            color="0.25",
+        )
 
 
 def rms_vs_speed(
@@ -190,28 +221,17 @@ def rms_vs_speed(
                     part["speed_kmh"] + (0.8 if susp == "kds" else -0.8),
                     part["mc"],
                     yerr=err,
-                    fmt="none",
+                    fmt="x",
+                    ms=4,
                     capsize=2,
                     lw=0.8,
                     color=style.get("color"),
                     label=f"{label} Monte Carlo 95 % CI",
                 )
             top = max(top, float(np.nanmax(part[["spectral", "ci_high"]].to_numpy(dtype=float))))
-        if shade:
-            for j, (lo, hi, name) in enumerate(COMFORT_BANDS):
-                if lo > 1.15 * top:
-                    break
-                ax.axhspan(lo, min(hi, 10.0), color="0.5", alpha=0.05 + 0.03 * j, lw=0)
-                ax.text(
-                    float(sub["speed_kmh"].max()),
-                    lo,
-                    f"{name} ",
-                    fontsize=9,
-                    ha="right",
-                    va="bottom",
-                    color="0.25",
-                )
         ax.set_ylim(0, 1.15 * top)
+        if shade:
+            _comfort_bands(ax, sub, top)
         ax.set_title(f"class {c} ({ROAD_NAMES.get(c, c)})", fontsize=10)
         ax.grid(alpha=0.3)
         ax.tick_params(labelsize=9)
@@ -231,7 +251,8 @@ def rms_vs_speed(
     grid[0, 0].set_ylabel(f"RMS body acceleration,\n{measure} (m/s²)", fontsize=10)
     if pair:
         grid[1, 0].set_ylabel("VKDS − VCS (%)", fontsize=10)
-    grid[0, 0].legend(fontsize=9, loc="upper left")
+    handles, labels = grid[0, 0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=4, fontsize=9, frameon=False)
     if title:
         fig.suptitle(title, fontsize=11)
     return fig
