@@ -369,7 +369,7 @@ def _manoeuvre_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
         Figure(
             "lateral_acceleration_inputs",
             time_plots.lateral_acceleration_inputs(fishhook, slalom),
-            f"Inputs: the fishhook ({fishhook}) and the slalom ({slalom}), a_y in g.",
+            f"Inputs: {_inputs(fishhook)}; {_inputs(slalom)}; a_y in g.",
             Verdict(
                 6,
                 None,
@@ -398,12 +398,13 @@ def _manoeuvre_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
             for t, r in zip(tags, runs, strict=True)
         }
         caption = (
-            f"{name.capitalize()} ({scenario}; {_source(options)}, nonlinear, RK4): roll angle "
+            f"{name.capitalize()} ({_inputs(scenario)}; {_source(options)}, nonlinear, RK4): "
+            "roll angle "
             "and roll rate. Peak roll angle "
             + _compare(section.numbers, f"{name}_peak_roll_deg", "°", roll, 2)
             + "; peak roll rate "
             + _compare(section.numbers, f"{name}_peak_roll_rate_deg_s", "°/s", rate, 1)
-            + f"; RMS roll rate after the input ends (t ≥ {end:g} s) "
+            + f"; RMS roll rate after the input ends (t ≥ {end:.1f} s) "
             + _compare(section.numbers, f"{name}_residual_roll_rate_deg_s", "°/s", residual, 2)
             + "."
         )
@@ -433,6 +434,29 @@ def _manoeuvre_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
             )
         )
     return section
+
+
+def _inputs(scenario: Scenario) -> str:
+    """A scenario's defining numbers as a reader wants them (MODEL.md §6)."""
+    p = scenario.parameters
+    kind = scenario.kind or scenario.name
+    if kind == "fishhook":
+        text = f"fishhook ±{p['amplitude'] / scenarios.G:.2f} g"
+    elif kind == "slalom":
+        text = (
+            f"slalom {p['amplitude'] / scenarios.G:.2f} g at {p['frequency']:g} Hz, "
+            f"{p['cycles']:g} periods"
+        )
+    elif kind == "warp":
+        text = f"warp ±{1e3 * p['amplitude']:g} mm at {p['frequency']:g} Hz"
+    elif kind == "bump":
+        text = (
+            f"bump H = {p['height']:g} m, l = {p['length']:g} m at {p['speed_kmh']:g} km/h, "
+            f"{p['side']} wheels"
+        )
+    else:
+        text = str(scenario)
+    return f"{text}, {scenario.duration:g} s"
 
 
 def _input_end(scenario: Scenario) -> float:
@@ -505,7 +529,7 @@ def _pressure_section(vehicles: dict[str, Vehicle], options: Options) -> Section
         )
     caption = (
         f"VKDS roll angle at P_0 = {bars} bar with the VCS for reference ({_source(options)}, "
-        f"nonlinear, RK4; fishhook {manoeuvres['fishhook']}, slalom {manoeuvres['slalom']}); "
+        f"nonlinear, RK4; {_inputs(manoeuvres['fishhook'])}; {_inputs(manoeuvres['slalom'])}); "
         "peak roll " + "; ".join(texts) + "."
     )
     if caveats:
@@ -545,7 +569,7 @@ def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
         Figure(
             "warp_inputs",
             time_plots.bump_inputs(warp_runs[0]),
-            f"Warp inputs ({warp}): road heights under the four wheels.",
+            f"Warp inputs ({_inputs(warp)}): road heights under the four wheels.",
             Verdict(
                 10,
                 None,
@@ -570,7 +594,7 @@ def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
         Figure(
             "warp_deflection",
             time_plots.warp_response(warp_runs, roll=False),
-            f"Warp ({warp}; {inputs}): suspension deflection at A and D. Peak at A "
+            f"Warp ({_inputs(warp)}; {inputs}): suspension deflection at A and D. Peak at A "
             + _compare(section.numbers, "warp_peak_deflection_A_mm", "mm", defl_a, 1)
             + "; at D "
             + _compare(section.numbers, "warp_peak_deflection_D_mm", "mm", defl_d, 1)
@@ -590,7 +614,7 @@ def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
         Figure(
             "warp_roll",
             time_plots.roll_comparison(warp_runs, title="(a) warp: roll angle"),
-            f"Warp ({warp}; {inputs}): roll angle and roll velocity. Peak roll "
+            f"Warp ({_inputs(warp)}; {inputs}): roll angle and roll velocity. Peak roll "
             + _compare(section.numbers, "warp_peak_roll_deg", "°", roll, 2)
             + "; peak roll rate "
             + _compare(section.numbers, "warp_peak_roll_rate_deg_s", "°/s", rate, 1)
@@ -603,8 +627,8 @@ def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
         Figure(
             "bump_inputs",
             time_plots.bump_inputs(bump_runs[0]),
-            f"Bump inputs ({bump}): under the left wheels (A, then C), the right wheels on "
-            "flat road.",
+            f"Bump inputs ({_inputs(bump)}): under the left wheels (A, then C), the right "
+            "wheels on flat road.",
             Verdict(
                 13,
                 None,
@@ -642,8 +666,8 @@ def _warp_bump_section(vehicles: dict[str, Vehicle], options: Options) -> Sectio
         Figure(
             "bump_tyre_forces",
             time_plots.tyre_forces(bump_runs),
-            f"Dynamic tyre forces of the four wheels over the left-side bump ({bump}; {inputs}); "
-            "peak |F_t| "
+            f"Dynamic tyre forces of the four wheels over the left-side bump ({_inputs(bump)}; "
+            f"{inputs}); peak |F_t| "
             + "; ".join(parts)
             + ". Lowest dynamic load ratio (−1 would lift a wheel): "
             + ", ".join(f"{t} {number(v, 3)}" for t, v in lowest.items())
@@ -689,6 +713,7 @@ def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section
     table = pd.concat([psd.add_prefix(f"{c}_") for c, psd in psds.items()], axis=1)
     table.index.name = "f_hz"
     summary = ", ".join(f"{c} {ratios[c]:.2f}" for c in ROAD_CLASSES)
+    wheelbase = vehicle.params["a"] + vehicle.params["b"]
     section.tables.append(
         Table(
             "road_psd_90kmh",
@@ -703,10 +728,11 @@ def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section
             "road_psd_90kmh",
             ride_plots.temporal_road_psd(psds, speed),
             f"Temporal displacement PSD of the four wheel inputs at {speed:g} km/h, classes A–D "
-            f"({duration:g} s of road each, {vehicle.suspension} wheelbase, seed 0, Welch), with "
+            f"({duration:g} s of road each, wheelbase a + b = {wheelbase:g} m, seed 0, Welch), "
+            "with "
             f"the ISO 8608 line G_d(f/v)/v and the synthesis band {road.BAND[0]:g}–"
-            f"{road.BAND[1]:g} cycles/m ({f_lo:.2f}–{f_hi:.1f} Hz) shaded; each rear wheel runs in its "
-            "front wheel's track, so C lies on A and D on B. Over "
+            f"{road.BAND[1]:g} cycles/m ({f_lo:.2f}–{f_hi:.1f} Hz) shaded; each rear wheel runs "
+            "in its front wheel's track, so C lies on A and D on B. Over "
             f"{2 * f_lo:.2f}–{0.5 * f_hi:.1f} Hz the estimate is on average (geometric mean) "
             f"this multiple of the ISO line: {summary}.",
             Verdict(

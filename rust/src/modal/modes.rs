@@ -7,7 +7,6 @@ use crate::error::{KdsError, Result};
 use crate::linear::balance;
 use crate::model::{Model, BETA, P_A1, Q_FT, WHEEL};
 use crate::params::Suspension;
-use nalgebra::DMatrix;
 use num_complex::Complex64 as C64;
 use std::f64::consts::PI;
 
@@ -383,25 +382,25 @@ fn best_label(scores: &[f64], labels: &[ModeLabel]) -> ModeLabel {
 /// own best label.
 pub fn assign_labels(model: &Model, modes: &mut [Mode]) {
     let mass = model.mass_matrix();
-    let groups: [(&[ModeLabel], fn(&Mode, &DMatrix<f64>) -> Vec<f64>); 2] = [
-        (&BODY_LABELS, |m, mass| {
-            let kin: Vec<f64> = (0..3)
-                .map(|j| mass[(j, j)] * m.shape[j].norm_sqr())
-                .collect();
-            body_scores(&kin)
-        }),
-        (&WHEEL_LABELS, |m, _| {
-            wheel_scores(&m.shape[WHEEL..WHEEL + 4])
-        }),
-    ];
-    for (labels, score) in groups {
-        let members: Vec<usize> = (0..modes.len())
-            .filter(|&i| labels.contains(&modes[i].label))
+    assign_group(modes, &BODY_LABELS, |m| {
+        let kin: Vec<f64> = (0..3)
+            .map(|j| mass[(j, j)] * m.shape[j].norm_sqr())
             .collect();
-        let scores: Vec<Vec<f64>> = members.iter().map(|&i| score(&modes[i], &mass)).collect();
-        for (&i, choice) in members.iter().zip(one_to_one(&scores)) {
-            modes[i].label = labels[choice];
-        }
+        body_scores(&kin)
+    });
+    assign_group(modes, &WHEEL_LABELS, |m| {
+        wheel_scores(&m.shape[WHEEL..WHEEL + 4])
+    });
+}
+
+/// Gives the modes labelled with one of `labels` those labels one-to-one by `score`.
+fn assign_group(modes: &mut [Mode], labels: &[ModeLabel], score: impl Fn(&Mode) -> Vec<f64>) {
+    let members: Vec<usize> = (0..modes.len())
+        .filter(|&i| labels.contains(&modes[i].label))
+        .collect();
+    let scores: Vec<Vec<f64>> = members.iter().map(|&i| score(&modes[i])).collect();
+    for (&i, choice) in members.iter().zip(one_to_one(&scores)) {
+        modes[i].label = labels[choice];
     }
 }
 
