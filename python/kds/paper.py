@@ -57,8 +57,11 @@ class Verdict:
 
     @property
     def answer(self) -> str:
-        """``yes``, ``no`` or ``inputs`` (a figure without a claim)."""
-        return {True: "yes", False: "no", None: "inputs"}[self.reproduced]
+        """``yes``, ``no``, ``inputs`` (a figure without a claim) or ``not evaluated`` (a
+        claim this run could not test, e.g. a comparison with one vehicle analysed)."""
+        if self.reproduced is None:
+            return "inputs" if not figures()[self.figure].claim else "not evaluated"
+        return "yes" if self.reproduced else "no"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready, with the paper's content and claim."""
