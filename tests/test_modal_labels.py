@@ -21,9 +21,10 @@ HOPS = ("hop-sync", "hop-front-rear", "hop-left-right", "hop-warp")
 def test_a_design_sweep_names_each_body_and_hop_mode_once(P_0, V_p):
     vkds = kds.Vehicle.paper().replace(P_0=P_0, V_p=V_p)
     for method in ("eig", "det"):
-        labels = vkds.modes(method, band_hz=30.0).labels
+        result = vkds.modes(method, band_hz=30.0)
         for name in BODY + HOPS:
-            assert labels.count(name) == 1, (method, name, labels)
+            assert result.labels.count(name) == 1, (method, name, result.labels)
+        assert all(m.damping_ratio >= 0.0 for m in result)
 
 
 PATTERNS = np.array([[1, 1, 1, 1], [1, 1, -1, -1], [1, -1, 1, -1], [1, -1, -1, 1]])

@@ -25,10 +25,10 @@ from kds.vehicle import Vehicle
 
 __all__ = ["METRICS", "MODE_METRIC_LABELS", "metric_columns", "run_task", "TaskRows"]
 
-#: The mode labels whose frequency and damping a "modes" analysis reports (the hydraulic modes
-#: and the non-oscillatory roots are many and unnamed, and left out).
+#: The mode labels whose frequency and damping a "modes" analysis reports (the bar and hydraulic
+#: modes and the real roots are many and unnamed, or have no frequency, and are left out).
 MODE_METRIC_LABELS: tuple[str, ...] = tuple(
-    m for m in MODE_LABELS if m not in ("hydraulic", "non-oscillatory")
+    m for m in MODE_LABELS if m not in ("bar", "hydraulic", "leakage", "non-oscillatory")
 )
 _WHEELS = ("A", "B", "C", "D")
 
