@@ -686,7 +686,8 @@ ROAD_CLASSES = ("A", "B", "C", "D")
 def _road_psd_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
     vehicle = next(iter(vehicles.values()))
     speed = ROAD_SPEED_KMH
-    duration = 30.0 if options.quick else 60.0
+    # Four classes of these lengths cost what one class did when it was estimated twice.
+    duration = 15.0 if options.quick else 60.0
     section = Section(
         "road_psd",
         "Random road inputs (the paper's Fig. 15)",

@@ -41,6 +41,11 @@ def landscape(
 ) -> Figure:
     """``log10|W(s)|``, ``W = |det(Â(s) − sI)|``, over the upper s-plane, with the roots marked.
 
+    The values are shown relative to their smooth background (a moving average over an eighth
+    of the grid) and clipped to their 1–99 % percentiles: the growth of ``|W|`` towards large
+    ``|s|`` spans tens of decades and would hide the dips at the roots. The imaginary axis is
+    in Hz (``Im s / 2π``).
+
     Parameters
     ----------
     vehicle : Vehicle
