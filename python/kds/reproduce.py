@@ -250,7 +250,7 @@ def _modal_section(vehicles: dict[str, Vehicle], options: Options) -> Section:
         intro="Natural frequencies, damping ratios and mode shapes below 30 Hz, from the "
         "eigenvalues of the linear model (eig) and from the certified roots of "
         "det(sI − Â(s)) (det, the paper's formulation); the two must agree. Labels are given "
-        "one-to-one by shape (MODEL.md §4).",
+        "one-to-one by shape (kds.modal); a real root is shown by its time constant.",
     )
     eig_results: dict[str, ModalResult] = {}
     for name, vehicle in vehicles.items():
