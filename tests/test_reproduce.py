@@ -174,3 +174,25 @@ def test_the_pressure_sweep_follows_the_vehicles_own_p0(tmp_path):
     assert sweep_pressures(mine) == (30e5, 45e5, 60e5)
     same = kds.Vehicle.paper().replace(P_0=30e5, P_p=30e5)
     assert sweep_pressures(same) == (30e5, 37.5e5, 45e5)
+
+
+def test_a_section_is_one_entry_of_sections(tmp_path, monkeypatch):
+    from kds import reproduce as rp
+    from kds.report import Section
+
+    def extra(vehicles, options):
+        return Section("extra", "Extra", numbers={"vehicles": float(len(vehicles))})
+
+    monkeypatch.setattr(
+        rp,
+        "SECTIONS",
+        [
+            rp.SECTIONS[0],
+            rp.SectionSpec("extra", extra),
+            rp.SectionSpec("preset_only", extra, when=lambda options: options.toml is not None),
+            rp.SectionSpec("needs_kds", extra, needs=("kds",)),
+        ],
+    )
+    report = rp.reproduce(rp.Options(tmp_path, suspensions=("conventional",), progress=False))
+    assert [s.key for s in report.sections] == ["parameters", "extra"]
+    assert report.numbers["extra"] == {"vehicles": 1.0}

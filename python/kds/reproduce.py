@@ -893,9 +893,14 @@ def _preamble(options: Options, vehicles: dict[str, Vehicle], sections: Sequence
     return "".join(parts)
 
 
+def _always(options: Options) -> bool:
+    return True
+
+
 @dataclass(frozen=True)
 class SectionSpec:
-    """One section of ``kds reproduce``: its name, its builder and the suspensions it needs.
+    """One section of ``kds reproduce``: its name, its builder, the suspensions it needs and
+    when it applies (e.g. ``lambda options: options.toml is None`` for the preset only).
 
     To add a section, append one to :data:`SECTIONS`.
     """
@@ -903,6 +908,7 @@ class SectionSpec:
     name: str
     build: Callable[[dict[str, Vehicle], Options], Section]
     needs: tuple[str, ...] = ()
+    when: Callable[[Options], bool] = _always
 
 
 #: The sections of the report, in page order.
@@ -933,7 +939,7 @@ def reproduce(options: Options) -> Report:
     builders = [
         _builder(spec, vehicles, options)
         for spec in SECTIONS
-        if all(n in vehicles for n in spec.needs)
+        if all(n in vehicles for n in spec.needs) and spec.when(options)
     ]
     with warnings.catch_warnings():
         # Simulation warnings (an accumulator below its precharge) are quoted in the captions.
