@@ -14,7 +14,7 @@ import pytest
 import kds
 from kds.errors import InvalidInputError
 from kds.identify import SHAPE_COORDINATES, fit_modes, pair_modes, read_targets
-from kds.identify.paper import PAPER_TABLE1, conflict, identified_free, paper_targets
+from kds.identify.paper import conflict, identified_free, paper_targets
 from kds.identify.targets import Targets
 from kds.parameters import PARAMETERS
 
@@ -250,11 +250,13 @@ def test_read_targets_csv_with_complex_shapes(tmp_path: Path) -> None:
         read_targets(path)
 
 
-def test_paper_table_matches_the_shared_csv() -> None:
-    shared = Path("/work/shared/table1.csv")
-    if not shared.exists():
-        pytest.skip("the project's shared table1.csv is not on this machine")
-    assert shared.read_text().split() == PAPER_TABLE1.split()
+def test_paper_targets_are_the_shipped_table1() -> None:
+    shipped = kds.paper.table1()
+    for suspension in ("kds", "conventional"):
+        rows = shipped[shipped["suspension"] == suspension]
+        targets = paper_targets(suspension)
+        assert list(targets.labels) == list(rows["mode"])
+        assert np.array_equal(targets.f_hz, rows["f_hz"].to_numpy())
 
 
 def test_vcs_fit_recovers_model_md_bar_motion_ratios() -> None:

@@ -15,7 +15,6 @@ where it does (:mod:`kds.identify.paper`) and its report section
 
 from kds.identify.fit import DEFAULT_WEIGHTS, FitResult, fit_modes
 from kds.identify.paper import (
-    PAPER_TABLE1,
     Conflict,
     PaperAnalysis,
     conflict,
@@ -34,7 +33,6 @@ __all__ = [
     "mac",
     "pair_modes",
     "read_targets",
-    "PAPER_TABLE1",
     "Conflict",
     "PaperAnalysis",
     "conflict",

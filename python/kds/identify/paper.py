@@ -10,7 +10,6 @@ VKDS's roll and left–right hop cannot be met together. :func:`paper_section` r
 from __future__ import annotations
 
 import concurrent.futures as cf
-import io
 import os
 from dataclasses import dataclass
 from typing import Any, cast
@@ -19,13 +18,13 @@ import numpy as np
 import numpy.typing as npt
 import pandas as pd
 
+from kds import paper
 from kds.identify.fit import DEFAULT_WEIGHTS, FitResult, _bounds, _jacobian, _Problem, fit_modes
 from kds.identify.targets import Targets
 from kds.parameters import PARAMETERS
 from kds.vehicle import Vehicle
 
 __all__ = [
-    "PAPER_TABLE1",
     "ANTISYMMETRIC_MODES",
     "paper_targets",
     "identified_free",
@@ -37,31 +36,14 @@ __all__ = [
 
 _F64 = npt.NDArray[np.float64]
 
-#: The paper's Table 1 (Zhang et al. 2016), as the project's table1.csv holds it: natural
-#: frequencies (Hz) and damping ratios of both vehicles, under kds's mode labels.
-PAPER_TABLE1 = """suspension,mode,paper_order,f_hz,zeta
-conventional,bounce,1,1.493,0.340
-conventional,roll,2,1.528,0.240
-conventional,pitch,3,1.842,0.334
-conventional,hop-front-rear,4,9.837,0.219
-conventional,hop-left-right,5,10.110,0.207
-conventional,hop-sync,6,10.211,0.250
-conventional,hop-warp,7,10.552,0.239
-kds,bounce,1,1.492,0.346
-kds,roll,2,1.689,0.350
-kds,pitch,3,1.840,0.330
-kds,hop-warp,4,9.040,0.396
-kds,hop-front-rear,5,9.840,0.225
-kds,hop-left-right,6,9.930,0.215
-kds,hop-sync,7,10.210,0.257
-"""
 #: The modes anti-symmetric left to right: the only ones the roll-coupled KDS changes.
 ANTISYMMETRIC_MODES = ("roll", "hop-left-right", "hop-warp")
 
 
 def paper_targets(suspension: str = "kds") -> Targets:
     """Table 1 of the paper for one vehicle, as fit targets."""
-    return Targets.of(pd.read_csv(io.StringIO(PAPER_TABLE1)), suspension, "Table 1")
+    # The copy of the paper's Table 1 the package ships (kds/data, read by kds.paper).
+    return Targets.of(paper.table1(), suspension, "Table 1")
 
 
 def identified_free(suspension: str) -> list[str]:
