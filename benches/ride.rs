@@ -1,10 +1,10 @@
 //! Criterion benches of the ride kernels the product runs: one Monte-Carlo seed (10 s, Wk,
-//! VKDS, class C, 90 km/h), the spectral RMS, one exact step in the form the Monte Carlo uses
-//! (modal when accepted) and the FFT road synthesis of one seed.
+//! VKDS, class C, 90 km/h), the spectral RMS, the 6000 exact steps of one seed in the form the
+//! Monte Carlo uses (modal when accepted) and the FFT road synthesis of one seed.
 use criterion::{criterion_group, criterion_main, Criterion};
 use kds::ride::{
-    monte_carlo_mean_square, spectral_rms, wheel_inputs_fft, MonteCarlo, Propagator, RideStepper,
-    RideSystem, Weighting, DEFAULT_PANELS,
+    monte_carlo_mean_square, spectral_rms, wheel_inputs_fft, MonteCarlo, RideStepper, RideSystem,
+    Weighting, DEFAULT_PANELS,
 };
 use kds::road::{Road, SpatialPsd, BAND};
 use kds::{Model, Params, Suspension};
@@ -23,21 +23,11 @@ fn ride_kernels(c: &mut Criterion) {
     c.bench_function("spectral_rms_vkds_wk", |b| {
         b.iter(|| spectral_rms(&sys, black_box(&road), Weighting::Wk, DEFAULT_PANELS))
     });
-    let uu = [0.01, 0.02, 0.0, -0.01, 0.01, 0.02, 0.01, -0.01];
-    match &stepper.modal {
-        Some(modal) => {
-            let mut z = modal.initial();
-            c.bench_function("exact_step_vkds_wk_modal", |b| {
-                b.iter(|| modal.advance(black_box(&mut z), black_box(&uu)))
-            });
-        }
-        None => {
-            let mut x = stepper.dense.initial();
-            c.bench_function("exact_step_vkds_wk_dense", |b| {
-                b.iter(|| stepper.dense.advance(black_box(&mut x), black_box(&uu)))
-            });
-        }
-    }
+    // The stepping of one seed alone (its 6000 steps on fixed wheel inputs).
+    let z = wheel_inputs_fft(&sys, &road, opts.dt, 6001, 3).expect("road");
+    c.bench_function("stepping_one_seed_6000_steps", |b| {
+        b.iter(|| stepper.mean_square(black_box(&z), 1000, 5000))
+    });
     c.bench_function("fft_road_one_seed", |b| {
         b.iter(|| wheel_inputs_fft(&sys, &road, opts.dt, 6001, black_box(3)))
     });

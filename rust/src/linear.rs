@@ -3,10 +3,13 @@
 //! For ẋ = A x + B u with u linear between samples (first-order hold) or constant (zero-order
 //! hold), x_{k+1} = Φ x_k + Γ₀ u_k + Γ₁ (u_{k+1} − u_k) is exact for any dt: one matvec a step,
 //! whatever the stiffness. The VKDS matrix mixes Pa, m and m³/s, so it is balanced by a diagonal
-//! similarity (powers of two, no rounding) before the exponential.
+//! similarity (powers of two, no rounding) before the exponential and the eigen-decomposition
+//! ([`Eigen`], with the condition number of its eigenvectors: the frequency-domain work is built
+//! on it when it is well conditioned).
 
 use crate::error::{KdsError, Result};
 use nalgebra::{DMatrix, DVector};
+use num_complex::Complex64;
 
 /// How the input behaves between two samples.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -56,6 +59,79 @@ pub fn balance(a: &DMatrix<f64>) -> DVector<f64> {
         }
     }
     d
+}
+
+/// Largest condition number κ₁(V) = ‖V‖₁ ‖V⁻¹‖₁ (V with unit columns, balanced coordinates) for
+/// which a result is built on the eigen-decomposition (the modal frequency response, log|det|
+/// from the eigenvalues): the rounding error of a modal sum is about ε κ(V) of its largest term,
+/// 2.2e-16 × 1e5 ≈ 2e-11, inside the 1e-10 to which those results must equal the LU ones. The
+/// paper vehicles have κ ≈ 1e1–1e3; a nearly defective A (the double root at 0 of zero
+/// springs) has κ → ∞ and takes the LU path.
+pub const MAX_EIGENVECTOR_CONDITION: f64 = 1e5;
+
+/// The eigen-decomposition of a real square matrix after balancing: A = D V Λ V⁻¹ D⁻¹ (faer's
+/// real Schur based solver), V with unit columns.
+#[derive(Clone, Debug)]
+pub struct Eigen {
+    pub values: Vec<Complex64>,
+    /// V of the balanced D⁻¹ A D, unit 2-norm columns.
+    pub vectors: DMatrix<Complex64>,
+    /// V⁻¹ (None when V is numerically singular).
+    pub inverse: Option<DMatrix<Complex64>>,
+    /// The balancing D (powers of two).
+    pub scale: DVector<f64>,
+    /// κ₁(V) = ‖V‖₁ ‖V⁻¹‖₁ (∞ when V is singular).
+    pub condition: f64,
+}
+
+impl Eigen {
+    pub fn new(a: &DMatrix<f64>) -> Result<Self> {
+        let n = a.nrows();
+        let failed = |reason: String| KdsError::Convergence {
+            region: "eigen-decomposition".into(),
+            reason,
+        };
+        if a.iter().any(|v| !v.is_finite()) {
+            return Err(failed("the matrix has a NaN or Inf entry".into()));
+        }
+        let scale = balance(a);
+        let ab = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)] * scale[j] / scale[i]);
+        let evd = faer::linalg::solvers::Eigen::new_from_real(ab.as_ref())
+            .map_err(|e| failed(format!("{e:?}")))?;
+        let (u, s) = (evd.U(), evd.S());
+        let mut vectors = DMatrix::<Complex64>::from_fn(n, n, |i, j| u[(i, j)]);
+        for mut col in vectors.column_iter_mut() {
+            let norm = col.norm();
+            if norm > 0.0 && norm.is_finite() {
+                col /= Complex64::new(norm, 0.0);
+            }
+        }
+        let inverse = vectors.clone().lu().try_inverse();
+        let norm1 = |m: &DMatrix<Complex64>| {
+            m.column_iter()
+                .map(|c| c.iter().map(|z| z.norm()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let condition = match &inverse {
+            Some(w) if w.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
+                norm1(&vectors) * norm1(w)
+            }
+            _ => f64::INFINITY,
+        };
+        Ok(Eigen {
+            values: (0..n).map(|k| s.column_vector()[k]).collect(),
+            vectors,
+            inverse,
+            scale,
+            condition,
+        })
+    }
+
+    /// Whether the eigenvector basis is good enough to compute with
+    /// (κ₁(V) ≤ [`MAX_EIGENVECTOR_CONDITION`]).
+    pub fn is_well_conditioned(&self) -> bool {
+        self.condition <= MAX_EIGENVECTOR_CONDITION
+    }
 }
 
 /// e^A by scaling and squaring with the [13/13] Padé approximant (Higham 2005), after balancing.
@@ -241,6 +317,25 @@ mod tests {
                 assert!((back - e0[(i, j)]).abs() < 1e-12 * (1.0 + e0[(i, j)].abs()));
             }
         }
+    }
+
+    #[test]
+    fn eigen_reconstructs_a_and_flags_a_defective_matrix() {
+        let a = DMatrix::from_row_slice(3, 3, &[-1.0, 2e3, 0.0, -3e-3, -0.2, 1.0, 0.0, -1.0, -2.0]);
+        let eig = Eigen::new(&a).unwrap();
+        assert!(eig.is_well_conditioned());
+        let w = eig.inverse.as_ref().unwrap();
+        let lam = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(eig.values.clone()));
+        let back = &eig.vectors * lam * w;
+        for i in 0..3 {
+            for j in 0..3 {
+                let want = a[(i, j)] * eig.scale[j] / eig.scale[i];
+                assert!((back[(i, j)] - want).norm() < 1e-12 * (1.0 + want.abs()));
+            }
+        }
+        // A Jordan block has one eigenvector: κ(V) is enormous or infinite.
+        let jordan = DMatrix::from_row_slice(2, 2, &[-1.0, 1.0, 0.0, -1.0]);
+        assert!(!Eigen::new(&jordan).unwrap().is_well_conditioned());
     }
 
     #[test]

@@ -30,6 +30,7 @@
 //! the transformed rows so that pivots compare like with like; every constant factor is added
 //! back, so `log_abs_det` is log|det T(s)| of the 26×26 matrix itself.
 
+use super::pole_zero::PoleZero;
 use crate::error::{KdsError, Result};
 use crate::model::{Model, N_CHAMBERS, WHEEL};
 use nalgebra::DMatrix;
@@ -147,6 +148,8 @@ pub struct ModalSystem {
     diff_row_scale: f64,
     sum_row_scale: f64,
     log_scale: f64,
+    /// det T from the eigenvalues and poles, when attached ([`ModalSystem::with_pole_zero`]).
+    pole_zero: Option<PoleZero>,
 }
 
 /// Value of log|det T(s)|, its phase and (optionally) d/ds log det T.
@@ -269,6 +272,7 @@ impl ModalSystem {
             diff_row_scale: 1.0,
             sum_row_scale: 1.0,
             log_scale: 0.0,
+            pole_zero: None,
         };
         let (m, c, k) = (
             model.mass_matrix(),
@@ -287,6 +291,20 @@ impl ModalSystem {
             sys.set_hydraulics(model);
         }
         sys
+    }
+
+    /// The same system, with log|det T| taken from the eigenvalues of A and the poles of Y
+    /// when that is exact and well conditioned (lumped lines; see [`PoleZero`]): for many
+    /// points (a landscape), where the one eigen-decomposition pays. Everything else (F, its
+    /// phase and derivative, the search) stays on the LU.
+    pub fn with_pole_zero(mut self, model: &Model) -> Self {
+        self.pole_zero = PoleZero::new(model, &self, self.lines);
+        self
+    }
+
+    /// Whether log|det T| comes from the eigenvalues and poles (else from the LU).
+    pub fn uses_pole_zero(&self) -> bool {
+        self.pole_zero.is_some()
     }
 
     /// Copy the hydraulic blocks (G, S, H_l), the line and accumulator constants and the
@@ -565,7 +583,10 @@ impl ModalSystem {
 
     /// log|det(sI − Â(s))| (−∞ at an exact root, +∞ at a pole of Y).
     pub fn log_abs_det(&self, s: C64) -> f64 {
-        self.eval_phase(s).log_abs
+        match &self.pole_zero {
+            Some(factored) => factored.log_abs_det(s),
+            None => self.eval_phase(s).log_abs,
+        }
     }
 
     /// log|det T| and its phase, without the derivative.
@@ -698,8 +719,15 @@ pub fn lumped_poles(model: &Model) -> Vec<C64> {
     }
     let hy = &model.hydraulics;
     let (l, r, ca) = (hy.inertance, hy.resistance, hy.compliance);
+    // s² + (R/L) s + 2/(L C_a) = 0: the root of larger magnitude by the formula, the other by
+    // Vieta (product 2/(L C_a)), so a strongly overdamped pair loses no digits to cancellation.
     let disc = C64::new(r * r / (l * l) - 8.0 / (l * ca), 0.0).sqrt();
-    let mid = C64::new(-r / (2.0 * l), 0.0);
-    let one = [C64::new(-r / l, 0.0), mid + disc / 2.0, mid - disc / 2.0];
+    let far = C64::new(-r / (2.0 * l), 0.0) - disc / 2.0;
+    let near = if far == ZERO {
+        ZERO
+    } else {
+        C64::new(2.0 / (l * ca), 0.0) / far
+    };
+    let one = [C64::new(-r / l, 0.0), near, far];
     one.iter().chain(one.iter()).copied().collect()
 }

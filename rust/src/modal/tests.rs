@@ -291,3 +291,71 @@ fn lossless_lines_and_zero_springs_certify() {
         2
     );
 }
+
+/// Points over the landscape of 0–30 Hz and out to the hydraulic modes, both half-planes
+/// (not s = 0: the exact root of fluid-volume conservation, where log|det| is −∞ and both
+/// evaluations return rounding).
+fn spread_points() -> Vec<C64> {
+    let mut points = Vec::new();
+    for re in [-180.0, -40.0, -3.0, -0.2, 0.0, 2.0, 9.0] {
+        for im in [0.0, 0.3, 7.0, 45.0, 120.0, 188.0, 1.07e4] {
+            if re != 0.0 || im != 0.0 {
+                points.push(C64::new(re, im));
+            }
+        }
+    }
+    points
+}
+
+#[test]
+fn pole_zero_log_det_equals_the_lu_for_lumped_lines() {
+    let mut lossless = Params::paper();
+    lossless.R_v = 0.0;
+    lossless.mu = 0.0;
+    let lossless = Model::new(Suspension::Kds, lossless).expect("valid");
+    for model in [vkds(), vcs(), lossless] {
+        let lu = ModalSystem::new(&model, Lines::Lumped);
+        let factored = lu.clone().with_pole_zero(&model);
+        assert!(factored.uses_pole_zero() && !lu.uses_pole_zero());
+        for s in spread_points() {
+            let (want, got) = (lu.log_abs_det(s), factored.log_abs_det(s));
+            assert!(
+                (got - want).abs() <= 1e-10 * want.abs().max(1.0),
+                "{s}: {got} vs {want}"
+            );
+        }
+    }
+}
+
+#[test]
+fn pole_zero_is_not_used_for_distributed_lines_and_agrees_at_a_double_root() {
+    let model = vkds();
+    let dist = ModalSystem::new(&model, Lines::Distributed).with_pole_zero(&model);
+    assert!(!dist.uses_pole_zero());
+    // Zero springs: a double root at 0 (two eigenvectors, so not defective).
+    let mut free = Params::paper();
+    free.k_sf = 0.0;
+    free.k_sr = 0.0;
+    for suspension in [Suspension::Kds, Suspension::Conventional] {
+        let model = Model::new(suspension, free.clone()).expect("valid");
+        let lu = ModalSystem::new(&model, Lines::Lumped);
+        let factored = lu.clone().with_pole_zero(&model);
+        for s in spread_points() {
+            let (want, got) = (lu.log_abs_det(s), factored.log_abs_det(s));
+            assert!((got - want).abs() <= 1e-10 * want.abs().max(1.0), "{s}");
+        }
+    }
+}
+
+#[test]
+fn pole_zero_log_det_is_infinite_at_a_pole_and_minus_infinite_at_a_zero() {
+    let model = vkds();
+    let sys = ModalSystem::new(&model, Lines::Lumped).with_pole_zero(&model);
+    for p in lumped_poles(&model) {
+        assert_eq!(sys.log_abs_det(p), f64::INFINITY);
+    }
+    let (a, _) = model.linearize();
+    let eig = crate::linear::Eigen::new(&a).expect("eig");
+    let zero = eig.values.iter().find(|l| l.norm() > 1.0).expect("a root");
+    assert_eq!(sys.log_abs_det(*zero), f64::NEG_INFINITY);
+}

@@ -6,7 +6,8 @@ use super::{interruptible, threads_arg, to_pyerr, usize_arg, PyModel};
 use crate::error::KdsError;
 use crate::modal::{
     self, landscape, EnergyShares, Landscape, Lines, ModalSystem, Mode, ModeLabel, SearchOptions,
-    SearchResult, DEFAULT_BAND_HZ, DEFAULT_GRID, MIN_GRID, SHAPE_DOFS, SHAPE_SYMBOLS,
+    SearchResult, DEFAULT_BAND_HZ, DEFAULT_GRID, MIN_GRID, POLE_ZERO_MIN_POINTS, SHAPE_DOFS,
+    SHAPE_SYMBOLS,
 };
 use crate::parallel::{in_pool, thread_count};
 use numpy::{Complex64, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
@@ -362,7 +363,10 @@ fn modal_log_abs_det<'py>(
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
     reserve_points(s.len()?, 8)?;
     let points = points_of(&s)?;
-    let sys = ModalSystem::new(&model.inner, lines);
+    let mut sys = ModalSystem::new(&model.inner, lines);
+    if points.len() >= POLE_ZERO_MIN_POINTS {
+        sys = sys.with_pole_zero(&model.inner);
+    }
     let out = map_points(py, &points, threads, |z| sys.log_abs_det(z))?;
     Ok(PyArray1::from_vec(py, out))
 }
@@ -414,7 +418,10 @@ fn modal_landscape<'py>(
     let lines = Lines::parse(lines).map_err(to_pyerr)?;
     Landscape::check(f_hi, n).map_err(to_pyerr)?;
     crate::limits::reserve("landscape points", n as f64 * n as f64, 8).map_err(to_pyerr)?;
-    let sys = ModalSystem::new(&model.inner, lines);
+    let mut sys = ModalSystem::new(&model.inner, lines);
+    if n * n >= POLE_ZERO_MIN_POINTS {
+        sys = sys.with_pole_zero(&model.inner);
+    }
     let land = interruptible(py, || {
         in_pool(threads, || Landscape::log_abs_det(&sys, f_hi, n))?
     })?;

@@ -31,6 +31,6 @@ pub use monte_carlo::{
     DEFAULT_DURATION, DEFAULT_WARMUP, MAX_SAMPLES,
 };
 pub use spectral::{output_psd, spectral_rms, DEFAULT_PANELS};
-pub use stepper::{mean_square, ModalStepper, Propagator, RideStepper, Stepper};
+pub use stepper::{ModalStepper, RideStepper, Stepper};
 pub use system::{slowest_decay_time, FrequencyResponse, RideSystem};
 pub use weighting::Weighting;

@@ -2,7 +2,7 @@
 //! band, by Gauss–Legendre on log-spaced panels.
 
 use super::system::{FrequencyResponse, RideSystem};
-use super::weighting::Weighting;
+use super::weighting::{gain_squared_of, Section, Weighting};
 use crate::error::{KdsError, Result};
 use crate::road::Road;
 use num_complex::Complex64;
@@ -32,52 +32,72 @@ pub fn output_psd(
     f: &[f64],
 ) -> Result<Vec<f64>> {
     road.check()?;
-    let fr = FrequencyResponse::new(sys);
-    let mut work = Vec::new();
+    let mut integrand = Integrand::new(sys, road, weighting, FrequencyResponse::new(sys));
     f.iter()
         .enumerate()
         .map(|(k, &fi)| {
             if k % 256 == 0 {
                 crate::interrupt::check()?;
             }
-            psd_at(&fr, sys, road, weighting, fi, &mut work)
+            integrand.psd(fi)
         })
         .collect()
 }
 
-fn psd_at(
-    fr: &FrequencyResponse,
-    sys: &RideSystem,
-    road: &Road,
-    weighting: Weighting,
-    f: f64,
-    work: &mut Vec<Complex64>,
-) -> Result<f64> {
-    if !(f.is_finite() && f > 0.0) {
-        return Err(KdsError::invalid_input(
-            "frequency",
-            format!("must be finite and > 0 Hz, got {f}"),
-        ));
+/// S_y(f), with everything that does not depend on f built once.
+struct Integrand<'a> {
+    response: FrequencyResponse,
+    sections: Vec<Section>,
+    road: &'a Road,
+    /// The rear wheels' delay τ = (a + b)/v (s).
+    delay: f64,
+    work: Vec<Complex64>,
+}
+
+impl<'a> Integrand<'a> {
+    fn new(
+        sys: &RideSystem,
+        road: &'a Road,
+        weighting: Weighting,
+        response: FrequencyResponse,
+    ) -> Self {
+        Integrand {
+            response,
+            sections: weighting.sections(),
+            road,
+            delay: sys.wheelbase / road.speed,
+            work: Vec::new(),
+        }
     }
-    let h = fr.at(f, work)?;
-    let delay = Complex64::from_polar(1.0, -2.0 * PI * f * sys.wheelbase / road.speed);
-    let (hl, hr) = (h[0] + h[2] * delay, h[1] + h[3] * delay);
-    let gamma = road.gamma(f / road.speed);
-    let gt = road.psd.at(f / road.speed) / road.speed;
-    let w2 = weighting.response(f).norm_sqr();
-    let psd = w2 * gt * (hl.norm_sqr() + hr.norm_sqr() + 2.0 * gamma * (hl * hr.conj()).re);
-    if !psd.is_finite() {
-        // Far outside the road band G_d(n) ~ n^-2 or the weighting overflows a float.
-        return Err(KdsError::invalid_input(
-            "frequency",
-            format!(
-                "the output PSD at {f:e} Hz (speed {:e} m/s) is not finite ({psd}): \
-                 evaluate within the road band, at a plausible speed",
-                road.speed
-            ),
-        ));
+
+    fn psd(&mut self, f: f64) -> Result<f64> {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(KdsError::invalid_input(
+                "frequency",
+                format!("must be finite and > 0 Hz, got {f}"),
+            ));
+        }
+        let road = self.road;
+        let h = self.response.at(f, &mut self.work)?;
+        let delay = Complex64::from_polar(1.0, -2.0 * PI * f * self.delay);
+        let (hl, hr) = (h[0] + h[2] * delay, h[1] + h[3] * delay);
+        let gamma = road.gamma(f / road.speed);
+        let gt = road.psd.at(f / road.speed) / road.speed;
+        let w2 = gain_squared_of(&self.sections, f);
+        let psd = w2 * gt * (hl.norm_sqr() + hr.norm_sqr() + 2.0 * gamma * (hl * hr.conj()).re);
+        if !psd.is_finite() {
+            // Far outside the road band G_d(n) ~ n^-2 or the weighting overflows a float.
+            return Err(KdsError::invalid_input(
+                "frequency",
+                format!(
+                    "the output PSD at {f:e} Hz (speed {:e} m/s) is not finite ({psd}): \
+                     evaluate within the road band, at a plausible speed",
+                    road.speed
+                ),
+            ));
+        }
+        Ok(psd)
     }
-    Ok(psd)
 }
 
 /// RMS of the output over the band, exact for the linear model (m/s²).
@@ -88,10 +108,16 @@ pub fn spectral_rms(
     panels: usize,
 ) -> Result<f64> {
     road.check()?;
+    let integrand = Integrand::new(sys, road, weighting, FrequencyResponse::new(sys));
+    integrate(integrand, panels)
+}
+
+/// ∫ S_y df over the road's temporal band, Gauss–Legendre on `panels` log-spaced panels, √.
+fn integrate(mut integrand: Integrand<'_>, panels: usize) -> Result<f64> {
+    let road = integrand.road;
     if panels == 0 {
         return Err(KdsError::invalid_input("panels", "must be > 0"));
     }
-    let fr = FrequencyResponse::new(sys);
     let (f_lo, f_hi) = (road.band.0 * road.speed, road.band.1 * road.speed);
     if !(f_lo > 0.0 && f_hi.is_finite() && f_lo < f_hi) {
         return Err(KdsError::invalid_input(
@@ -105,7 +131,6 @@ pub fn spectral_rms(
     }
     let (u_lo, u_hi) = (f_lo.ln(), f_hi.ln());
     let du = (u_hi - u_lo) / panels as f64;
-    let mut work = Vec::new();
     let mut total = 0.0;
     // ∫ S(f) df = ∫ S(e^u) e^u du: log panels follow the resonances' constant relative width.
     for p in 0..panels {
@@ -116,10 +141,10 @@ pub fn spectral_rms(
         let mid = u_lo + (p as f64 + 0.5) * du;
         for (xi, wi) in GL8 {
             let f = (mid + 0.5 * du * xi).exp();
-            total += wi * 0.5 * du * f * psd_at(&fr, sys, road, weighting, f, &mut work)?;
+            total += wi * 0.5 * du * f * integrand.psd(f)?;
         }
     }
-    // Each term is finite (psd_at checks), but their sum may still overflow.
+    // Each term is finite (`Integrand::psd` checks), but their sum may still overflow.
     if !total.is_finite() {
         return Err(KdsError::invalid_input(
             "band",
@@ -146,6 +171,23 @@ mod tests {
         let r1 = spectral_rms(&sys, &road, Weighting::Wk, DEFAULT_PANELS).unwrap();
         let r2 = spectral_rms(&sys, &road, Weighting::Wk, 4 * DEFAULT_PANELS).unwrap();
         assert!((r1 / r2 - 1.0).abs() < 1e-9, "{r1} {r2}");
+    }
+
+    #[test]
+    fn modal_sum_equals_the_hessenberg_solve() {
+        let model_kds = vkds();
+        let model_vcs = Model::new(Suspension::Conventional, Params::paper()).unwrap();
+        for (model, point) in [(&model_kds, None), (&model_vcs, Some((1.1, -0.6)))] {
+            let sys = RideSystem::new(model, point).unwrap();
+            assert!(FrequencyResponse::new(&sys).is_modal());
+            for (class, speed, w) in [('C', 25.0, Weighting::Wk), ('A', 3.0, Weighting::None)] {
+                let road = Road::new(SpatialPsd::iso(class).unwrap(), BAND, speed, None).unwrap();
+                let modal = spectral_rms(&sys, &road, w, DEFAULT_PANELS).unwrap();
+                let by_solve = Integrand::new(&sys, &road, w, FrequencyResponse::by_solve(&sys));
+                let solved = integrate(by_solve, DEFAULT_PANELS).unwrap();
+                assert!((modal / solved - 1.0).abs() < 1e-10, "{modal} vs {solved}");
+            }
+        }
     }
 
     #[test]

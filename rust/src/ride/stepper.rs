@@ -4,48 +4,41 @@
 
 use super::system::RideSystem;
 use super::weighting::Weighting;
-use crate::linear::{balance, Discretized, Hold};
+use crate::linear::{Discretized, Eigen, Hold};
 use nalgebra::DMatrix;
 use num_complex::Complex64;
 
-/// One form of the exact step: its state, output and advance.
-pub trait Propagator {
-    /// The state carried from step to step (with any scratch the step needs).
-    type State;
-    /// The equilibrium start (all zeros).
-    fn initial(&self) -> Self::State;
-    /// y = output at the current state with the current input u.
-    fn output(&self, state: &Self::State, u: &[f64; 4]) -> f64;
-    /// One step, `uu` = [u_k, u_{k+1}].
-    fn advance(&self, state: &mut Self::State, uu: &[f64; 8]);
+/// The mean square of y_k over samples n_warm .. n_warm + n_rec of one run (fed sample by
+/// sample), and whether an interrupt came meanwhile (checked every 4096 samples, ~0.2 ms).
+struct MeanSquare {
+    n_warm: usize,
+    sum: f64,
+    interrupted: crate::Result<()>,
 }
 
-/// Mean square of the output over samples `n_warm .. n_warm + n_rec` of a run from equilibrium
-/// driven by the wheel inputs `z` (each at least n_warm + n_rec + 1 long).
-pub fn mean_square<P: Propagator>(
-    p: &P,
-    z: &[Vec<f64>; 4],
-    n_warm: usize,
-    n_rec: usize,
-) -> crate::Result<f64> {
-    let [za, zb, zc, zd] = z;
-    let mut state = p.initial();
-    let mut uu = [0.0; 8];
-    let mut sum = 0.0;
-    for k in 0..n_warm + n_rec {
-        if k % crate::interrupt::CHECK_EVERY == 0 {
-            crate::interrupt::check()?;
+impl MeanSquare {
+    fn new(n_warm: usize) -> Self {
+        MeanSquare {
+            n_warm,
+            sum: 0.0,
+            interrupted: Ok(()),
         }
-        let u = [za[k], zb[k], zc[k], zd[k]];
-        if k >= n_warm {
-            let y = p.output(&state, &u);
-            sum += y * y;
-        }
-        uu[..4].copy_from_slice(&u);
-        uu[4..].copy_from_slice(&[za[k + 1], zb[k + 1], zc[k + 1], zd[k + 1]]);
-        p.advance(&mut state, &uu);
     }
-    Ok(sum / n_rec as f64)
+
+    #[inline]
+    fn record(&mut self, k: usize, y: f64) {
+        if k >= self.n_warm {
+            self.sum += y * y;
+        }
+        if k % (16 * crate::interrupt::CHECK_EVERY) == 0 && self.interrupted.is_ok() {
+            self.interrupted = crate::interrupt::check();
+        }
+    }
+
+    fn finish(self, n_rec: usize) -> crate::Result<f64> {
+        self.interrupted?;
+        Ok(self.sum / n_rec as f64)
+    }
 }
 
 /// The discretized vehicle (+ weighting filter) with its output, in flat column-major form for
@@ -123,181 +116,211 @@ impl Stepper {
             }
         }
     }
+
+    /// Run `steps` steps from equilibrium on the wheel inputs `z` (each at least `steps` + 1
+    /// long), calling `record(k, y_k)` with the output at each sample before its step.
+    pub fn run(&self, z: &[Vec<f64>; 4], steps: usize, mut record: impl FnMut(usize, f64)) {
+        let (mut x, mut next) = (vec![0.0; self.n], vec![0.0; self.n]);
+        let mut uu = [0.0; 8];
+        let at = |k: usize| [z[0][k], z[1][k], z[2][k], z[3][k]];
+        for k in 0..steps {
+            let u = at(k);
+            record(k, self.output(&x, &u));
+            uu[..4].copy_from_slice(&u);
+            uu[4..].copy_from_slice(&at(k + 1));
+            self.step(&x, &uu, &mut next);
+            std::mem::swap(&mut x, &mut next);
+        }
+    }
 }
 
-impl Propagator for Stepper {
-    /// The state and the next one (swapped after each step).
-    type State = (Vec<f64>, Vec<f64>);
-    fn initial(&self) -> Self::State {
-        (vec![0.0; self.n], vec![0.0; self.n])
-    }
-    #[inline]
-    fn output(&self, state: &Self::State, u: &[f64; 4]) -> f64 {
-        Stepper::output(self, &state.0, u)
-    }
-    #[inline]
-    fn advance(&self, state: &mut Self::State, uu: &[f64; 8]) {
-        let (x, next) = state;
-        self.step(x, uu, next);
-        std::mem::swap(x, next);
-    }
-}
-
-/// The same step in modal coordinates: Φ = (D V) Λ (D V)⁻¹ (D the balancing of Φ), so a step
-/// costs O(n) complex operations instead of an n × n matvec (≈ 4× fewer flops at n = 40).
-/// Built only when the decomposition reproduces the dense step (checked on a test run);
-/// otherwise `None` and the dense `Stepper` is used. Output y = Re(c̃ · z) + d u.
+/// The same step in modal coordinates, for a real Φ = (D V) Λ (D V)⁻¹ (D the balancing of Φ):
+///
+/// - one coordinate per complex pair (its conjugate is the conjugate, for real input) and per
+///   real root, so the 40 states of the VKDS with Wk are 22 modes; the output is
+///   y = Σ Re(c̃_k z_k) + d u with c̃_k = 2 (c D v_k) for a pair, c D v_k for a real root;
+/// - the input folded into the state, w_k = z_k − G̃₁ u_k, so that a step needs u_k alone:
+///   w_{k+1} = Λ w_k + (Λ G̃₁ + G̃₀) u_k, y_k = Σ Re(c̃ w_k) + (d + Σ Re(c̃ G̃₁)) u_k;
+/// - modes in lanes of 4 (padded with inert ones), structure of arrays, output and advance in
+///   one pass: 4 complex multiply-adds a mode and step, auto-vectorized.
+///
+/// Built only when every non-real eigenvalue has its conjugate and the form reproduces the
+/// dense step on a test run; otherwise `None` and the dense [`Stepper`] is used.
 pub struct ModalStepper {
-    n: usize,
+    /// Modes, padded to a multiple of [`LANES`].
+    m: usize,
     lam_re: Vec<f64>,
     lam_im: Vec<f64>,
-    /// Modal input columns, 8 × n each (u_k then u_{k+1}).
-    g_re: Vec<f64>,
-    g_im: Vec<f64>,
+    /// E = Λ G̃₁ + G̃₀, 4 columns of m each (the input u_c's column at c m ..).
+    e_re: Vec<f64>,
+    e_im: Vec<f64>,
+    /// −G̃₁: w₀ = −G̃₁ u₀ from equilibrium.
+    start_re: Vec<f64>,
+    start_im: Vec<f64>,
     c_re: Vec<f64>,
     c_im: Vec<f64>,
+    /// d + Σ Re(c̃ G̃₁).
     d: [f64; 4],
 }
+
+/// Modes advanced together (the inner loops' width).
+const LANES: usize = 4;
 
 impl ModalStepper {
     /// The modal form of `dense`, or None when the eigen-decomposition does not reproduce it.
     pub fn new(dense: &Stepper) -> Option<Self> {
         let n = dense.n;
         let phi = DMatrix::from_column_slice(n, n, &dense.phi);
-        let scale = balance(&phi);
-        let pb = faer::Mat::<f64>::from_fn(n, n, |i, j| phi[(i, j)] * scale[j] / scale[i]);
-        let evd = faer::linalg::solvers::Eigen::new_from_real(pb.as_ref()).ok()?;
-        let (u, s) = (evd.U(), evd.S());
-        let v = DMatrix::<Complex64>::from_fn(n, n, |i, j| {
-            let e = u[(i, j)];
-            Complex64::new(e.re * scale[i], e.im * scale[i])
-        });
-        let w = v.clone().lu().try_inverse()?;
-        let lam: Vec<Complex64> = (0..n)
-            .map(|k| {
-                let e = s.column_vector()[k];
-                Complex64::new(e.re, e.im)
-            })
+        let eig = Eigen::new(&phi).ok()?;
+        let (v, w, scale) = (&eig.vectors, eig.inverse.as_ref()?, &eig.scale);
+        let lam = &eig.values;
+        // One representative (Im λ > 0) per pair, each real root; every Im λ < 0 needs its pair.
+        let real = |l: &Complex64| l.im.abs() <= 1e-12 * l.norm();
+        let reps: Vec<usize> = (0..n)
+            .filter(|&k| real(&lam[k]) || lam[k].im > 0.0)
             .collect();
-        let mut g_re = vec![0.0; 8 * n];
-        let mut g_im = vec![0.0; 8 * n];
-        for l in 0..8 {
-            let col = &dense.g[l * n..(l + 1) * n];
-            for k in 0..n {
-                let gk: Complex64 = (0..n).map(|i| w[(k, i)] * col[i]).sum();
-                g_re[l * n + k] = gk.re;
-                g_im[l * n + k] = gk.im;
-            }
+        let paired = (0..n)
+            .filter(|&k| !real(&lam[k]) && lam[k].im < 0.0)
+            .all(|k| {
+                reps.iter()
+                    .any(|&j| (lam[j] - lam[k].conj()).norm() <= 1e-10 * lam[k].norm())
+            });
+        let pairs = reps.iter().filter(|&&k| !real(&lam[k])).count();
+        if !paired || reps.len() + pairs != n {
+            return None;
         }
-        let cv: Vec<Complex64> = (0..n)
-            .map(|k| (0..n).map(|i| v[(i, k)] * dense.c[i]).sum())
-            .collect();
-        let modal = ModalStepper {
-            n,
-            lam_re: lam.iter().map(|l| l.re).collect(),
-            lam_im: lam.iter().map(|l| l.im).collect(),
-            g_re,
-            g_im,
-            c_re: cv.iter().map(|c| c.re).collect(),
-            c_im: cv.iter().map(|c| c.im).collect(),
+        let m = reps.len().div_ceil(LANES) * LANES;
+        let mut modal = ModalStepper {
+            m,
+            lam_re: vec![0.0; m],
+            lam_im: vec![0.0; m],
+            e_re: vec![0.0; 4 * m],
+            e_im: vec![0.0; 4 * m],
+            start_re: vec![0.0; 4 * m],
+            start_im: vec![0.0; 4 * m],
+            c_re: vec![0.0; m],
+            c_im: vec![0.0; m],
             d: dense.d,
         };
+        for (slot, &k) in reps.iter().enumerate() {
+            let l = if real(&lam[k]) {
+                Complex64::new(lam[k].re, 0.0)
+            } else {
+                lam[k]
+            };
+            modal.lam_re[slot] = l.re;
+            modal.lam_im[slot] = l.im;
+            // Row k of V⁻¹ D⁻¹ applied to a column of G (G₀ columns 0..4, G₁ columns 4..8).
+            let project = |col: usize| -> Complex64 {
+                let g = &dense.g[col * n..(col + 1) * n];
+                (0..n).map(|i| w[(k, i)] * (g[i] / scale[i])).sum()
+            };
+            let weight = if real(&lam[k]) { 1.0 } else { 2.0 };
+            let c: Complex64 = (0..n)
+                .map(|i| v[(i, k)] * (dense.c[i] * scale[i]))
+                .sum::<Complex64>()
+                * weight;
+            modal.c_re[slot] = c.re;
+            modal.c_im[slot] = c.im;
+            for u in 0..4 {
+                let (g0, g1) = (project(u), project(4 + u));
+                let e = l * g1 + g0;
+                modal.e_re[u * m + slot] = e.re;
+                modal.e_im[u * m + slot] = e.im;
+                modal.start_re[u * m + slot] = -g1.re;
+                modal.start_im[u * m + slot] = -g1.im;
+                modal.d[u] += (c * g1).re;
+            }
+        }
         modal.agrees_with(dense).then_some(modal)
     }
 
     /// Run both forms on a deterministic multi-frequency input; accept the modal one if the
     /// outputs agree to 1e-7 of their RMS (Monte-Carlo statistics are good to ~1e-3).
     fn agrees_with(&self, dense: &Stepper) -> bool {
-        let road = |k: usize| -> [f64; 4] {
+        let road = |k: usize| -> f64 {
             let t = k as f64;
-            [
-                (0.05 * t).sin(),
-                (0.31 * t).cos(),
-                (0.011 * t).sin(),
-                (1.3 * t).cos(),
-            ]
-            .map(|v| 1e-2 * v)
+            1e-2 * ((0.05 * t).sin() + (0.31 * t).cos() + (0.011 * t).sin() + (1.3 * t).cos())
         };
-        let (mut x, mut z) = (Propagator::initial(dense), Propagator::initial(self));
+        let steps = 2000;
+        let z: [Vec<f64>; 4] =
+            std::array::from_fn(|c| (0..=steps).map(|k| road(k + 397 * c)).collect());
+        let mut y_dense = Vec::with_capacity(steps);
+        dense.run(&z, steps, |_, y| y_dense.push(y));
         let (mut err, mut norm) = (0.0, 0.0);
-        let mut uu = [0.0; 8];
-        for k in 0..2000 {
-            let u0 = road(k);
-            let y_dense = Propagator::output(dense, &x, &u0);
-            let y_modal = Propagator::output(self, &z, &u0);
-            err += (y_dense - y_modal).powi(2);
-            norm += y_dense * y_dense;
-            uu[..4].copy_from_slice(&u0);
-            uu[4..].copy_from_slice(&road(k + 1));
-            dense.advance(&mut x, &uu);
-            self.advance(&mut z, &uu);
-        }
+        self.run(&z, steps, |k, y| {
+            err += (y_dense[k] - y).powi(2);
+            norm += y_dense[k] * y_dense[k];
+        });
         norm > 0.0 && err.is_finite() && err <= 1e-14 * norm
     }
 
-    /// y = Re(c̃ · z) + d u.
+    /// Run `steps` steps from equilibrium on the wheel inputs `z` (each at least `steps` long),
+    /// calling `record(k, y_k)` with the output at each sample before its step.
     #[inline]
-    pub fn output(&self, zr: &[f64], zi: &[f64], u: &[f64; 4]) -> f64 {
-        let mut lanes = [0.0; 4];
-        let n4 = self.n / 4 * 4;
-        for (((a, b), c), e) in zr[..n4]
-            .chunks_exact(4)
-            .zip(zi[..n4].chunks_exact(4))
-            .zip(self.c_re[..n4].chunks_exact(4))
-            .zip(self.c_im[..n4].chunks_exact(4))
-        {
-            for l in 0..4 {
-                lanes[l] += c[l] * a[l] - e[l] * b[l];
+    pub fn run(&self, z: &[Vec<f64>; 4], steps: usize, mut record: impl FnMut(usize, f64)) {
+        let m = self.m;
+        let [za, zb, zc, zd] = z;
+        let (za, zb, zc, zd) = (&za[..steps], &zb[..steps], &zc[..steps], &zd[..steps]);
+        let (mut wr, mut wi) = (vec![0.0; m], vec![0.0; m]);
+        if steps == 0 {
+            return;
+        }
+        let u0 = [za[0], zb[0], zc[0], zd[0]];
+        for (u, &uc) in u0.iter().enumerate() {
+            let (sr, si) = (&self.start_re[u * m..][..m], &self.start_im[u * m..][..m]);
+            for k in 0..m {
+                wr[k] += sr[k] * uc;
+                wi[k] += si[k] * uc;
             }
         }
-        let mut y = (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]);
-        for k in n4..self.n {
-            y += self.c_re[k] * zr[k] - self.c_im[k] * zi[k];
-        }
-        y + self.d.iter().zip(u).map(|(d, u)| d * u).sum::<f64>()
-    }
-
-    /// z ← Λ z + G̃ [u_k, u_{k+1}], in place.
-    #[inline]
-    pub fn step(&self, zr: &mut [f64], zi: &mut [f64], uu: &[f64; 8]) {
-        let n = self.n;
-        for (((r, i), lr), li) in zr
-            .iter_mut()
-            .zip(zi.iter_mut())
-            .zip(&self.lam_re)
-            .zip(&self.lam_im)
-        {
-            let (a, b) = (*r, *i);
-            *r = lr * a - li * b;
-            *i = lr * b + li * a;
-        }
-        for (l, &ul) in uu.iter().enumerate() {
-            let (gr, gi) = (
-                &self.g_re[l * n..(l + 1) * n],
-                &self.g_im[l * n..(l + 1) * n],
-            );
-            for (((r, i), a), b) in zr.iter_mut().zip(zi.iter_mut()).zip(gr).zip(gi) {
-                *r += a * ul;
-                *i += b * ul;
+        let (e0r, e1r, e2r, e3r) = self.columns(&self.e_re);
+        let (e0i, e1i, e2i, e3i) = self.columns(&self.e_im);
+        for (k, (((&ua, &ub), &uc), &ud)) in za.iter().zip(zb).zip(zc).zip(zd).enumerate() {
+            let mut lanes = [0.0; LANES];
+            let modes = wr
+                .chunks_exact_mut(LANES)
+                .zip(wi.chunks_exact_mut(LANES))
+                .zip(
+                    self.lam_re
+                        .chunks_exact(LANES)
+                        .zip(self.lam_im.chunks_exact(LANES)),
+                )
+                .zip(
+                    self.c_re
+                        .chunks_exact(LANES)
+                        .zip(self.c_im.chunks_exact(LANES)),
+                );
+            let inputs = e0r
+                .chunks_exact(LANES)
+                .zip(e1r.chunks_exact(LANES))
+                .zip(e2r.chunks_exact(LANES).zip(e3r.chunks_exact(LANES)))
+                .zip(
+                    e0i.chunks_exact(LANES)
+                        .zip(e1i.chunks_exact(LANES))
+                        .zip(e2i.chunks_exact(LANES).zip(e3i.chunks_exact(LANES))),
+                );
+            for ((((r, i), (lr, li)), (cr, ci)), (((ar, br), (cr_, dr)), ((ai, bi), (ci_, di)))) in
+                modes.zip(inputs)
+            {
+                for l in 0..LANES {
+                    let (a, b) = (r[l], i[l]);
+                    lanes[l] += cr[l] * a - ci[l] * b;
+                    r[l] =
+                        lr[l] * a - li[l] * b + ar[l] * ua + br[l] * ub + cr_[l] * uc + dr[l] * ud;
+                    i[l] =
+                        lr[l] * b + li[l] * a + ai[l] * ua + bi[l] * ub + ci_[l] * uc + di[l] * ud;
+                }
             }
+            let feed = self.d[0] * ua + self.d[1] * ub + self.d[2] * uc + self.d[3] * ud;
+            record(k, (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + feed);
         }
     }
-}
 
-impl Propagator for ModalStepper {
-    /// Real and imaginary parts of the modal coordinates.
-    type State = (Vec<f64>, Vec<f64>);
-    fn initial(&self) -> Self::State {
-        (vec![0.0; self.n], vec![0.0; self.n])
-    }
-    #[inline]
-    fn output(&self, state: &Self::State, u: &[f64; 4]) -> f64 {
-        ModalStepper::output(self, &state.0, &state.1, u)
-    }
-    #[inline]
-    fn advance(&self, state: &mut Self::State, uu: &[f64; 8]) {
-        let (zr, zi) = state;
-        self.step(zr, zi, uu);
+    /// The four input columns of a 4 m array.
+    fn columns<'a>(&self, e: &'a [f64]) -> (&'a [f64], &'a [f64], &'a [f64], &'a [f64]) {
+        let m = self.m;
+        (&e[..m], &e[m..2 * m], &e[2 * m..3 * m], &e[3 * m..4 * m])
     }
 }
 
@@ -315,17 +338,21 @@ impl RideStepper {
         Ok(RideStepper { dense, modal })
     }
 
-    /// Mean square of the output over a run (see [`mean_square`]), in the accepted form.
+    /// Mean square of the output over samples `n_warm .. n_warm + n_rec` of a run from
+    /// equilibrium driven by the wheel inputs `z` (each at least n_warm + n_rec + 1 long), in
+    /// the accepted form.
     pub fn mean_square(
         &self,
         z: &[Vec<f64>; 4],
         n_warm: usize,
         n_rec: usize,
     ) -> crate::Result<f64> {
+        let mut ms = MeanSquare::new(n_warm);
         match &self.modal {
-            Some(modal) => mean_square(modal, z, n_warm, n_rec),
-            None => mean_square(&self.dense, z, n_warm, n_rec),
+            Some(modal) => modal.run(z, n_warm + n_rec, |k, y| ms.record(k, y)),
+            None => self.dense.run(z, n_warm + n_rec, |k, y| ms.record(k, y)),
         }
+        ms.finish(n_rec)
     }
 }
 

@@ -2,7 +2,7 @@
 //! model, its frequency response to the four wheel inputs, and its slowest decay.
 
 use crate::error::{KdsError, Result};
-use crate::linear::balance;
+use crate::linear::{balance, Eigen};
 use crate::Model;
 use nalgebra::DMatrix;
 use num_complex::Complex64;
@@ -53,8 +53,130 @@ impl RideSystem {
     }
 }
 
-/// H(jω) of the output to each wheel input, from a balanced Hessenberg form of A.
+/// H(jω) of the output to each wheel input: the modal (residue) sum H = d + Σ_k r_k / (jω − λ_k)
+/// from one eigen-decomposition of A, O(n) a frequency, when the eigenvectors are well
+/// conditioned and the sum reproduces the solve; else a balanced Hessenberg solve, O(n²).
 pub struct FrequencyResponse {
+    solve: HessenbergResponse,
+    modal: Option<Residues>,
+}
+
+impl FrequencyResponse {
+    pub fn new(sys: &RideSystem) -> Self {
+        let solve = HessenbergResponse::new(sys);
+        let modal = Residues::new(sys).filter(|r| r.agrees_with(&solve));
+        FrequencyResponse { solve, modal }
+    }
+
+    /// The Hessenberg solve alone, whatever A (the reference the modal sum is checked against).
+    pub fn by_solve(sys: &RideSystem) -> Self {
+        FrequencyResponse {
+            solve: HessenbergResponse::new(sys),
+            modal: None,
+        }
+    }
+
+    /// Whether the modal sum is in use (else the Hessenberg solve).
+    pub fn is_modal(&self) -> bool {
+        self.modal.is_some()
+    }
+
+    /// [H_A, H_B, H_C, H_D](j 2π f). `work` is scratch for the solve (reused).
+    #[inline]
+    pub fn at(&self, f: f64, work: &mut Vec<Complex64>) -> Result<[Complex64; 4]> {
+        match &self.modal {
+            Some(modal) => modal.at(f),
+            None => self.solve.at(f, work),
+        }
+    }
+}
+
+/// The residues r_{k,c} = (c V)_k (V⁻¹ B)_{k,c} and poles λ_k of H, structure of arrays.
+struct Residues {
+    lam_re: Vec<f64>,
+    lam_im: Vec<f64>,
+    /// r_{k,c} at index 4 k + c.
+    r_re: Vec<f64>,
+    r_im: Vec<f64>,
+    d: [f64; 4],
+}
+
+impl Residues {
+    /// The residue form of `sys`, or None when A has no well-conditioned eigenvector basis
+    /// (κ₁(V) above [`crate::linear::MAX_EIGENVECTOR_CONDITION`]).
+    fn new(sys: &RideSystem) -> Option<Self> {
+        let n = sys.a.nrows();
+        let eig = Eigen::new(&sys.a).ok().filter(Eigen::is_well_conditioned)?;
+        let (v, w, scale) = (&eig.vectors, eig.inverse.as_ref()?, &eig.scale);
+        // In balanced coordinates: c D and D⁻¹ B.
+        let (mut r_re, mut r_im) = (vec![0.0; 4 * n], vec![0.0; 4 * n]);
+        for k in 0..n {
+            let cv: Complex64 = (0..n).map(|i| v[(i, k)] * (sys.c[i] * scale[i])).sum();
+            for c in 0..4 {
+                let wb: Complex64 = (0..n).map(|i| w[(k, i)] * (sys.b[(i, c)] / scale[i])).sum();
+                let r = cv * wb;
+                r_re[4 * k + c] = r.re;
+                r_im[4 * k + c] = r.im;
+            }
+        }
+        Some(Residues {
+            lam_re: eig.values.iter().map(|l| l.re).collect(),
+            lam_im: eig.values.iter().map(|l| l.im).collect(),
+            r_re,
+            r_im,
+            d: sys.d,
+        })
+    }
+
+    /// H at j 2π f: n reciprocals and 4 n complex products.
+    #[inline]
+    fn at(&self, f: f64) -> Result<[Complex64; 4]> {
+        let omega = 2.0 * PI * f;
+        let (mut h_re, mut h_im) = (self.d, [0.0; 4]);
+        let residues = self.r_re.chunks_exact(4).zip(self.r_im.chunks_exact(4));
+        for ((lr, li), (rr, ri)) in self.lam_re.iter().zip(&self.lam_im).zip(residues) {
+            // 1 / (jω − λ) = (a − j b) / (a² + b²), a + j b = jω − λ.
+            let (a, b) = (-lr, omega - li);
+            let inv = 1.0 / (a * a + b * b);
+            let (qr, qi) = (a * inv, -b * inv);
+            for c in 0..4 {
+                h_re[c] += rr[c] * qr - ri[c] * qi;
+                h_im[c] += rr[c] * qi + ri[c] * qr;
+            }
+        }
+        let h: [Complex64; 4] = std::array::from_fn(|c| Complex64::new(h_re[c], h_im[c]));
+        if h.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+            Ok(h)
+        } else {
+            Err(singular(f))
+        }
+    }
+
+    /// Compare with the solve on log-spaced frequencies over the vehicle's modes (0.05 Hz to
+    /// 5 kHz, past the hydraulic modes near 1.7 kHz): accept when every response agrees to 1e-10
+    /// of the responses' peak. (Relative to each value the two differ by up to ~1e-9 below
+    /// 0.1 Hz, where the acceleration vanishes like ω² and both forms lose digits to the
+    /// cancellation; that part of the band adds nothing measurable to an RMS.)
+    fn agrees_with(&self, solve: &HessenbergResponse) -> bool {
+        let mut work = Vec::new();
+        let checks = 24;
+        let (mut err, mut peak) = (0.0f64, 0.0f64);
+        for k in 0..checks {
+            let f = 0.05 * 1e5f64.powf(k as f64 / (checks - 1) as f64);
+            let (Ok(m), Ok(h)) = (self.at(f), solve.at(f, &mut work)) else {
+                return false;
+            };
+            for (a, b) in m.iter().zip(&h) {
+                err = err.max((a - b).norm());
+                peak = peak.max(b.norm());
+            }
+        }
+        err <= 1e-10 * peak
+    }
+}
+
+/// H(jω) from a balanced Hessenberg form of A: O(n²) a frequency, for any A.
+struct HessenbergResponse {
     n: usize,
     /// Upper Hessenberg H = Qᵀ D⁻¹ A D Q, row-major.
     h: Vec<f64>,
@@ -65,8 +187,8 @@ pub struct FrequencyResponse {
     d: [f64; 4],
 }
 
-impl FrequencyResponse {
-    pub fn new(sys: &RideSystem) -> Self {
+impl HessenbergResponse {
+    fn new(sys: &RideSystem) -> Self {
         let n = sys.a.nrows();
         let scale = balance(&sys.a);
         let mut ab = sys.a.clone();
@@ -85,7 +207,7 @@ impl FrequencyResponse {
         let qb = q.transpose() * db;
         let cd = DMatrix::from_fn(1, n, |_, j| sys.c[j] * scale[j]);
         let cq = cd * &q;
-        FrequencyResponse {
+        HessenbergResponse {
             n,
             h: (0..n * n).map(|k| h[(k / n, k % n)]).collect(),
             qb: (0..n * 4).map(|k| qb[(k / 4, k % 4)]).collect(),
@@ -95,7 +217,7 @@ impl FrequencyResponse {
     }
 
     /// [H_A, H_B, H_C, H_D](j 2π f). `work` is scratch of length ≥ n (n + 4) (reused).
-    pub fn at(&self, f: f64, work: &mut Vec<Complex64>) -> Result<[Complex64; 4]> {
+    fn at(&self, f: f64, work: &mut Vec<Complex64>) -> Result<[Complex64; 4]> {
         let n = self.n;
         let s = Complex64::new(0.0, 2.0 * PI * f);
         work.clear();
@@ -185,12 +307,17 @@ mod tests {
     }
 
     #[test]
-    fn hessenberg_response_equals_a_dense_solve() {
+    fn modal_and_hessenberg_responses_equal_a_dense_solve() {
         let sys = RideSystem::new(&vkds(), Some((0.8, 0.4))).unwrap();
-        let fr = FrequencyResponse::new(&sys);
+        let modal = FrequencyResponse::new(&sys);
+        let solve = FrequencyResponse::by_solve(&sys);
+        assert!(modal.is_modal() && !solve.is_modal());
         let n = sys.a.nrows();
         let mut work = Vec::new();
-        for f in [0.2, 1.3, 11.0, 70.0] {
+        for (fr, f) in [0.2, 1.3, 11.0, 70.0, 1700.0]
+            .into_iter()
+            .flat_map(|f| [(&modal, f), (&solve, f)])
+        {
             let s = Complex64::new(0.0, 2.0 * PI * f);
             let m = DMatrix::<Complex64>::from_fn(n, n, |i, j| {
                 (if i == j { s } else { Complex64::new(0.0, 0.0) }) - sys.a[(i, j)]
@@ -206,6 +333,30 @@ mod tests {
                     "{f} {k}"
                 );
             }
+        }
+    }
+
+    #[test]
+    fn a_defective_a_takes_the_solve() {
+        // A Jordan block (one eigenvector) driven by the four inputs.
+        let a = DMatrix::from_row_slice(2, 2, &[-1.0, 1.0, 0.0, -1.0]);
+        let b = DMatrix::from_row_slice(2, 4, &[0.0, 1.0, 0.0, 0.5, 1.0, 0.0, 2.0, 0.0]);
+        let sys = RideSystem {
+            a,
+            b,
+            c: vec![1.0, -0.5],
+            d: [0.0; 4],
+            wheelbase: 2.0,
+        };
+        let fr = FrequencyResponse::new(&sys);
+        assert!(!fr.is_modal());
+        let h = fr.at(0.3, &mut Vec::new()).unwrap();
+        // H = c (sI − A)⁻¹ B with (sI − A)⁻¹ = [[1/(s+1), 1/(s+1)²], [0, 1/(s+1)]].
+        let s = Complex64::new(0.0, 2.0 * PI * 0.3);
+        let (p, q) = (1.0 / (s + 1.0), 1.0 / ((s + 1.0) * (s + 1.0)));
+        let want = [q - 0.5 * p, p, 2.0 * q - p, 0.5 * p];
+        for (got, want) in h.iter().zip(want) {
+            assert!((got - want).norm() < 1e-14, "{got} vs {want}");
         }
     }
 }

@@ -35,7 +35,7 @@ impl Weighting {
     }
 
     /// The analog sections b(s)/a(s), each [b2, b1, b0] / [1, a1, a0] (s in rad/s).
-    pub fn sections(self) -> Vec<([f64; 3], [f64; 3])> {
+    pub fn sections(self) -> Vec<Section> {
         let w = |f: f64| 2.0 * PI * f;
         let q = std::f64::consts::FRAC_1_SQRT_2;
         let (w1, w2) = (w(0.4), w(100.0));
@@ -61,11 +61,7 @@ impl Weighting {
 
     /// Complex response W(j 2π f).
     pub fn response(self, f: f64) -> Complex64 {
-        let s = Complex64::new(0.0, 2.0 * PI * f);
-        self.sections()
-            .iter()
-            .map(|(b, a)| (b[0] * s * s + b[1] * s + b[2]) / (a[0] * s * s + a[1] * s + a[2]))
-            .product()
+        response_of(&self.sections(), f)
     }
 
     /// A state-space realization (A_f, B_f, C_f, D_f) of the sections in series: each section
@@ -101,6 +97,34 @@ impl Weighting {
     }
 }
 
+/// One analog section b(s)/a(s), as [`Weighting::sections`] gives them.
+pub type Section = ([f64; 3], [f64; 3]);
+
+/// The response at j 2π f of `sections` in series (one Vec of sections for many frequencies).
+#[inline]
+pub fn response_of(sections: &[Section], f: f64) -> Complex64 {
+    let s = Complex64::new(0.0, 2.0 * PI * f);
+    sections
+        .iter()
+        .map(|(b, a)| (b[0] * s * s + b[1] * s + b[2]) / (a[0] * s * s + a[1] * s + a[2]))
+        .product()
+}
+
+/// |W(j 2π f)|² of `sections` in series, in real arithmetic (the spectral integrand's factor).
+#[inline]
+pub fn gain_squared_of(sections: &[Section], f: f64) -> f64 {
+    let w = 2.0 * PI * f;
+    let w2 = w * w;
+    sections
+        .iter()
+        .map(|(b, a)| {
+            let (nr, ni) = (b[2] - b[0] * w2, b[1] * w);
+            let (dr, di) = (a[2] - a[0] * w2, a[1] * w);
+            (nr * nr + ni * ni) / (dr * dr + di * di)
+        })
+        .product()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -112,6 +136,21 @@ mod tests {
         for f in [0.63, 1.0, 1.6] {
             let g = Weighting::Wk.response(f).norm();
             assert!((g - 0.5).abs() < 0.06, "{f}: {g}");
+        }
+    }
+
+    #[test]
+    fn real_gain_equals_the_complex_response() {
+        for w in [Weighting::None, Weighting::Wk, Weighting::Wd] {
+            let sections = w.sections();
+            for f in [0.01, 0.4, 6.3, 100.0, 3e3] {
+                let want = w.response(f).norm_sqr();
+                let got = gain_squared_of(&sections, f);
+                assert!(
+                    (got / want - 1.0).abs() < 1e-14,
+                    "{w:?} {f}: {got} vs {want}"
+                );
+            }
         }
     }
 
