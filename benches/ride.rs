@@ -17,19 +17,20 @@ fn ride_kernels(c: &mut Criterion) {
     let road = Road::new(psd, BAND, 25.0, None).expect("road is valid");
     let opts = MonteCarlo::default();
     let stepper = RideStepper::new(&sys, Weighting::Wk, opts.dt).expect("discretization works");
+    let fft = opts.fft_plan();
     c.bench_function("mc_seed_vkds_wk_10s", |b| {
-        b.iter(|| monte_carlo_mean_square(&stepper, &sys, &road, &opts, black_box(7)))
+        b.iter(|| monte_carlo_mean_square(&stepper, &sys, &road, &opts, &fft, black_box(7)))
     });
     c.bench_function("spectral_rms_vkds_wk", |b| {
         b.iter(|| spectral_rms(&sys, black_box(&road), Weighting::Wk, DEFAULT_PANELS))
     });
     // The stepping of one seed alone (its 6000 steps on fixed wheel inputs).
-    let z = wheel_inputs_fft(&sys, &road, opts.dt, 6001, 3).expect("road");
+    let z = wheel_inputs_fft(&sys, &road, opts.dt, &fft, 3).expect("road");
     c.bench_function("stepping_one_seed_6000_steps", |b| {
         b.iter(|| stepper.mean_square(black_box(&z), 1000, 5000))
     });
     c.bench_function("fft_road_one_seed", |b| {
-        b.iter(|| wheel_inputs_fft(&sys, &road, opts.dt, 6001, black_box(3)))
+        b.iter(|| wheel_inputs_fft(&sys, &road, opts.dt, &fft, black_box(3)))
     });
 }
 

@@ -2,9 +2,10 @@
 //!
 //! The search works on F(s) = det T(s) u(s)², entire (no poles of Y), whose zeros are the
 //! roots: for lumped lines exactly the eigenvalues of A, including those that sit on a pole of
-//! Y (the lossless line's s = 0). Seeds come from the lumped eigenvalues and the minima of the
-//! log|F| landscape; Newton with Jacobi's derivative polishes them, deflating the roots already
-//! known. Each root is certified by the argument principle on a small circle around it, which
+//! Y (the lossless line's s = 0). Seeds come from the lumped eigenvalues, polished by Newton
+//! with Jacobi's derivative on the LU of F; when the argument principle (below) finds no more
+//! roots than these, the search is done (the usual case for lumped lines, ~1 ms for the VKDS).
+//! Otherwise the minima of log|F| landscapes seed deflated Newton (deflating the roots known). Each root is certified by the argument principle on a small circle around it, which
 //! gives its multiplicity (a double root at 0 for zero springs; a cluster of the two
 //! near-identical circuits' roots counts as such). The argument principle on the band's
 //! contour(s) then counts every root inside (the winding of F: winding of det T, zeros minus
@@ -33,7 +34,7 @@ pub struct SearchOptions {
     /// Natural-frequency band [f_lo, f_hi] (Hz): the roots with f_lo ≤ |s|/2π ≤ f_hi.
     pub f_lo: f64,
     pub f_hi: f64,
-    /// Landscape grid (points per side) for extra seeds.
+    /// Landscape grid (points per side) for extra seeds, when the eigenvalue seeds miss roots.
     pub grid: usize,
 }
 
@@ -122,8 +123,15 @@ pub fn search(
     crate::limits::reserve("search landscape points", finest * finest, 8)?;
     state.seed_from(seeds);
     crate::interrupt::check()?;
+    // The seeds may already hold every root (for lumped lines the eigenvalues are the roots):
+    // the count on the LU of F says so or not, independently of how they were found. A count
+    // that fails (an unknown root on the contour) or disagrees goes on to the landscapes.
+    let seeded = state.count().ok().filter(|c| c.total() == c.found());
     let mut level = 0;
     let count = loop {
+        if let Some(count) = seeded {
+            break count;
+        }
         let n = opts.grid << level;
         if level > 0 {
             state.seed_around_roots();

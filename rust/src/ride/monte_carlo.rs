@@ -7,7 +7,7 @@ use super::system::RideSystem;
 use super::weighting::Weighting;
 use crate::error::{KdsError, Result};
 use crate::parallel::in_pool;
-use crate::road::{grid_tracks, sample_fft_pair, Road};
+use crate::road::{grid_tracks, sample_fft_pair, InverseFft, Road};
 use num_complex::Complex64;
 use rayon::prelude::*;
 
@@ -95,6 +95,25 @@ impl MonteCarlo {
         Ok(())
     }
 
+    /// The discarded and the recorded steps (warm-up / dt, duration / dt, rounded).
+    pub fn steps(&self) -> (usize, usize) {
+        (
+            (self.warmup / self.dt).round() as usize,
+            (self.duration / self.dt).round() as usize,
+        )
+    }
+
+    /// The inverse FFT of the seeds' roads: the power of two ≥ the samples a run reads (its
+    /// steps + 1).
+    pub fn fft_plan(&self) -> InverseFft {
+        InverseFft::new(self.fft_plan_length())
+    }
+
+    fn fft_plan_length(&self) -> usize {
+        let (n_warm, n_rec) = self.steps();
+        (n_warm + n_rec + 1).max(2).next_power_of_two()
+    }
+
     /// Refuse a step that samples the road too coarsely for the band at this speed.
     fn check_resolves(&self, road: &Road) -> Result<()> {
         let dx = road.speed * self.dt;
@@ -112,40 +131,41 @@ impl MonteCarlo {
     }
 }
 
-/// The four wheel inputs of one seed at samples t_k = k dt, k < M (a power of two ≥ `samples`):
-/// grid tracks of period M v dt (so nothing repeats within the run), sampled by two inverse
-/// FFTs; the rear inputs are the front tracks at x − (a + b), exact (a phase per component).
-/// Returns [z_A, z_B, z_C, z_D], each of length M.
+/// The four wheel inputs of one seed at samples t_k = k dt, k < M = `fft.len()` (a power of
+/// two): grid tracks of period M v dt (so nothing repeats within the run), sampled by two
+/// inverse FFTs; the rear inputs are the front tracks at x − (a + b), exact (a phase per
+/// component). Returns [z_A, z_B, z_C, z_D], each of length M.
 pub fn wheel_inputs_fft(
     sys: &RideSystem,
     road: &Road,
     dt: f64,
-    samples: usize,
+    fft: &InverseFft,
     seed: u64,
 ) -> Result<[Vec<f64>; 4]> {
-    let m = samples.max(2).next_power_of_two();
+    let m = fft.len();
     let period = m as f64 * road.speed * dt;
     let [l, r] = grid_tracks(&road.psd, road.band, period, seed, road.coherence.as_ref());
     let mut buf = vec![Complex64::new(0.0, 0.0); m];
     let mut z: [Vec<f64>; 4] = std::array::from_fn(|_| vec![0.0; m]);
     let [za, zb, zc, zd] = &mut z;
     let wb = sys.wheelbase;
-    sample_fft_pair((&l, 0.0), (&l, wb), period, &mut buf, za, zc)?;
-    sample_fft_pair((&r, 0.0), (&r, wb), period, &mut buf, zb, zd)?;
+    sample_fft_pair((&l, 0.0), (&l, wb), period, fft, &mut buf, za, zc)?;
+    sample_fft_pair((&r, 0.0), (&r, wb), period, fft, &mut buf, zb, zd)?;
     Ok(z)
 }
 
-/// Mean square of the output over `duration` after `warmup`, for one seed.
+/// Mean square of the output over `duration` after `warmup`, for one seed; `fft` is
+/// [`MonteCarlo::fft_plan`] (shared by the seeds).
 pub fn monte_carlo_mean_square(
     stepper: &RideStepper,
     sys: &RideSystem,
     road: &Road,
     opts: &MonteCarlo,
+    fft: &InverseFft,
     seed: u64,
 ) -> Result<f64> {
-    let n_warm = (opts.warmup / opts.dt).round() as usize;
-    let n_rec = (opts.duration / opts.dt).round() as usize;
-    let z = wheel_inputs_fft(sys, road, opts.dt, n_warm + n_rec + 1, seed)?;
+    let (n_warm, n_rec) = opts.steps();
+    let z = wheel_inputs_fft(sys, road, opts.dt, fft, seed)?;
     let ms = stepper.mean_square(&z, n_warm, n_rec)?;
     if !ms.is_finite() {
         return Err(KdsError::Integration {
@@ -176,7 +196,9 @@ fn reserve_seeds(
     threads: Option<usize>,
 ) -> Result<()> {
     let at_once = crate::parallel::thread_count(threads)?.min(seeds.max(1));
-    let bytes = at_once as f64 * seed_bytes(road, opts) + 8.0 * seeds as f64;
+    // Each seed in flight, the FFT's twiddles (one complex a sample, shared) and the results.
+    let twiddles = 16.0 * opts.fft_plan_length() as f64;
+    let bytes = at_once as f64 * seed_bytes(road, opts) + twiddles + 8.0 * seeds as f64;
     crate::limits::reserve("Monte-Carlo seeds running at once", bytes, 1)?;
     Ok(())
 }
@@ -197,10 +219,11 @@ pub fn monte_carlo_rms(
     opts.check_resolves(road)?;
     reserve_seeds(road, opts, seeds.len(), threads)?;
     let stepper = RideStepper::new(sys, weighting, opts.dt)?;
+    let fft = opts.fft_plan();
     in_pool(threads, || {
         seeds
             .par_iter()
-            .map(|&s| monte_carlo_mean_square(&stepper, sys, road, opts, s).map(f64::sqrt))
+            .map(|&s| monte_carlo_mean_square(&stepper, sys, road, opts, &fft, s).map(f64::sqrt))
             .collect()
     })?
 }

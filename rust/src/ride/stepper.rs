@@ -147,24 +147,28 @@ impl Stepper {
 /// Built only when every non-real eigenvalue has its conjugate and the form reproduces the
 /// dense step on a test run; otherwise `None` and the dense [`Stepper`] is used.
 pub struct ModalStepper {
-    /// Modes, padded to a multiple of [`LANES`].
-    m: usize,
-    lam_re: Vec<f64>,
-    lam_im: Vec<f64>,
-    /// E = Λ G̃₁ + G̃₀, 4 columns of m each (the input u_c's column at c m ..).
-    e_re: Vec<f64>,
-    e_im: Vec<f64>,
-    /// −G̃₁: w₀ = −G̃₁ u₀ from equilibrium.
-    start_re: Vec<f64>,
-    start_im: Vec<f64>,
-    c_re: Vec<f64>,
-    c_im: Vec<f64>,
+    /// The modes, [`LANES`] to a block (the last padded with inert ones).
+    blocks: Vec<Block>,
     /// d + Σ Re(c̃ G̃₁).
     d: [f64; 4],
 }
 
 /// Modes advanced together (the inner loops' width).
 const LANES: usize = 4;
+
+/// [`LANES`] modes: eigenvalue, output weight c̃, E = Λ G̃₁ + G̃₀ per input and −G̃₁ per input
+/// (the start w₀ = −G̃₁ u₀ from equilibrium), real and imaginary parts apart.
+#[derive(Clone, Copy, Default)]
+struct Block {
+    lam_re: [f64; LANES],
+    lam_im: [f64; LANES],
+    c_re: [f64; LANES],
+    c_im: [f64; LANES],
+    e_re: [[f64; LANES]; 4],
+    e_im: [[f64; LANES]; 4],
+    start_re: [[f64; LANES]; 4],
+    start_im: [[f64; LANES]; 4],
+}
 
 impl ModalStepper {
     /// The modal form of `dense`, or None when the eigen-decomposition does not reproduce it.
@@ -189,27 +193,19 @@ impl ModalStepper {
         if !paired || reps.len() + pairs != n {
             return None;
         }
-        let m = reps.len().div_ceil(LANES) * LANES;
         let mut modal = ModalStepper {
-            m,
-            lam_re: vec![0.0; m],
-            lam_im: vec![0.0; m],
-            e_re: vec![0.0; 4 * m],
-            e_im: vec![0.0; 4 * m],
-            start_re: vec![0.0; 4 * m],
-            start_im: vec![0.0; 4 * m],
-            c_re: vec![0.0; m],
-            c_im: vec![0.0; m],
+            blocks: vec![Block::default(); reps.len().div_ceil(LANES)],
             d: dense.d,
         };
         for (slot, &k) in reps.iter().enumerate() {
-            let l = if real(&lam[k]) {
+            let (b, l) = (&mut modal.blocks[slot / LANES], slot % LANES);
+            let lam_k = if real(&lam[k]) {
                 Complex64::new(lam[k].re, 0.0)
             } else {
                 lam[k]
             };
-            modal.lam_re[slot] = l.re;
-            modal.lam_im[slot] = l.im;
+            b.lam_re[l] = lam_k.re;
+            b.lam_im[l] = lam_k.im;
             // Row k of V⁻¹ D⁻¹ applied to a column of G (G₀ columns 0..4, G₁ columns 4..8).
             let project = |col: usize| -> Complex64 {
                 let g = &dense.g[col * n..(col + 1) * n];
@@ -220,15 +216,15 @@ impl ModalStepper {
                 .map(|i| v[(i, k)] * (dense.c[i] * scale[i]))
                 .sum::<Complex64>()
                 * weight;
-            modal.c_re[slot] = c.re;
-            modal.c_im[slot] = c.im;
+            b.c_re[l] = c.re;
+            b.c_im[l] = c.im;
             for u in 0..4 {
                 let (g0, g1) = (project(u), project(4 + u));
-                let e = l * g1 + g0;
-                modal.e_re[u * m + slot] = e.re;
-                modal.e_im[u * m + slot] = e.im;
-                modal.start_re[u * m + slot] = -g1.re;
-                modal.start_im[u * m + slot] = -g1.im;
+                let e = lam_k * g1 + g0;
+                b.e_re[u][l] = e.re;
+                b.e_im[u][l] = e.im;
+                b.start_re[u][l] = -g1.re;
+                b.start_im[u][l] = -g1.im;
                 modal.d[u] += (c * g1).re;
             }
         }
@@ -259,68 +255,45 @@ impl ModalStepper {
     /// calling `record(k, y_k)` with the output at each sample before its step.
     #[inline]
     pub fn run(&self, z: &[Vec<f64>; 4], steps: usize, mut record: impl FnMut(usize, f64)) {
-        let m = self.m;
         let [za, zb, zc, zd] = z;
         let (za, zb, zc, zd) = (&za[..steps], &zb[..steps], &zc[..steps], &zd[..steps]);
-        let (mut wr, mut wi) = (vec![0.0; m], vec![0.0; m]);
-        if steps == 0 {
+        let Some(u0) = za.first().map(|&a| [a, zb[0], zc[0], zd[0]]) else {
             return;
-        }
-        let u0 = [za[0], zb[0], zc[0], zd[0]];
-        for (u, &uc) in u0.iter().enumerate() {
-            let (sr, si) = (&self.start_re[u * m..][..m], &self.start_im[u * m..][..m]);
-            for k in 0..m {
-                wr[k] += sr[k] * uc;
-                wi[k] += si[k] * uc;
-            }
-        }
-        let (e0r, e1r, e2r, e3r) = self.columns(&self.e_re);
-        let (e0i, e1i, e2i, e3i) = self.columns(&self.e_im);
+        };
+        let mut w: Vec<([f64; LANES], [f64; LANES])> = self
+            .blocks
+            .iter()
+            .map(|b| {
+                let (mut wr, mut wi) = ([0.0; LANES], [0.0; LANES]);
+                for (u, &uc) in u0.iter().enumerate() {
+                    for l in 0..LANES {
+                        wr[l] += b.start_re[u][l] * uc;
+                        wi[l] += b.start_im[u][l] * uc;
+                    }
+                }
+                (wr, wi)
+            })
+            .collect();
         for (k, (((&ua, &ub), &uc), &ud)) in za.iter().zip(zb).zip(zc).zip(zd).enumerate() {
+            let u = [ua, ub, uc, ud];
             let mut lanes = [0.0; LANES];
-            let modes = wr
-                .chunks_exact_mut(LANES)
-                .zip(wi.chunks_exact_mut(LANES))
-                .zip(
-                    self.lam_re
-                        .chunks_exact(LANES)
-                        .zip(self.lam_im.chunks_exact(LANES)),
-                )
-                .zip(
-                    self.c_re
-                        .chunks_exact(LANES)
-                        .zip(self.c_im.chunks_exact(LANES)),
-                );
-            let inputs = e0r
-                .chunks_exact(LANES)
-                .zip(e1r.chunks_exact(LANES))
-                .zip(e2r.chunks_exact(LANES).zip(e3r.chunks_exact(LANES)))
-                .zip(
-                    e0i.chunks_exact(LANES)
-                        .zip(e1i.chunks_exact(LANES))
-                        .zip(e2i.chunks_exact(LANES).zip(e3i.chunks_exact(LANES))),
-                );
-            for ((((r, i), (lr, li)), (cr, ci)), (((ar, br), (cr_, dr)), ((ai, bi), (ci_, di)))) in
-                modes.zip(inputs)
-            {
+            for ((wr, wi), b) in w.iter_mut().zip(&self.blocks) {
                 for l in 0..LANES {
-                    let (a, b) = (r[l], i[l]);
-                    lanes[l] += cr[l] * a - ci[l] * b;
-                    r[l] =
-                        lr[l] * a - li[l] * b + ar[l] * ua + br[l] * ub + cr_[l] * uc + dr[l] * ud;
-                    i[l] =
-                        lr[l] * b + li[l] * a + ai[l] * ua + bi[l] * ub + ci_[l] * uc + di[l] * ud;
+                    let (a, c) = (wr[l], wi[l]);
+                    lanes[l] += b.c_re[l] * a - b.c_im[l] * c;
+                    let mut re = b.lam_re[l] * a - b.lam_im[l] * c;
+                    let mut im = b.lam_re[l] * c + b.lam_im[l] * a;
+                    for (v, &uv) in u.iter().enumerate() {
+                        re += b.e_re[v][l] * uv;
+                        im += b.e_im[v][l] * uv;
+                    }
+                    wr[l] = re;
+                    wi[l] = im;
                 }
             }
             let feed = self.d[0] * ua + self.d[1] * ub + self.d[2] * uc + self.d[3] * ud;
             record(k, (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + feed);
         }
-    }
-
-    /// The four input columns of a 4 m array.
-    fn columns<'a>(&self, e: &'a [f64]) -> (&'a [f64], &'a [f64], &'a [f64], &'a [f64]) {
-        let m = self.m;
-        (&e[..m], &e[m..2 * m], &e[2 * m..3 * m], &e[3 * m..4 * m])
     }
 }
 

@@ -37,7 +37,7 @@ mod spectrum;
 mod synthesis;
 
 pub use rng::Rng;
-pub use sampling::{inverse_fft, sample_fft_pair, Sampler};
+pub use sampling::{sample_fft_pair, InverseFft, Sampler};
 pub use spectrum::{
     class_gd0, CoherenceTable, SpatialPsd, BAND, CLASSES, CLASS_A_GD0, CLASS_RATIO, ISO_WAVINESS,
     N0,

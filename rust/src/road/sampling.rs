@@ -6,57 +6,102 @@ use crate::error::{KdsError, Result};
 use num_complex::Complex64;
 use std::f64::consts::PI;
 
-/// In-place inverse DFT (e^{+2πi jk/M}, unnormalized) of a power-of-two length, iterative
-/// radix-2 Cooley–Tukey; twiddles are computed directly (no recurrence) for accuracy.
-pub fn inverse_fft(data: &mut [Complex64]) {
-    let n = data.len();
-    if n < 2 {
-        return;
-    }
-    debug_assert!(n.is_power_of_two());
-    let bits = n.trailing_zeros();
-    for i in 0..n {
-        let j = i.reverse_bits() >> (usize::BITS - bits);
-        if j > i {
-            data.swap(i, j);
+/// In-place inverse DFT (e^{+2πi jk/M}, unnormalized) of one power-of-two length, iterative
+/// radix-2 Cooley–Tukey, with its twiddles computed once (a Monte Carlo runs thousands of the
+/// same length) and directly (no recurrence) for accuracy: per stage of half-length h, the h
+/// twiddles e^{2πi k/(2h)} side by side, so the butterflies read them in order.
+#[derive(Clone, Debug)]
+pub struct InverseFft {
+    n: usize,
+    /// Stage h's twiddles at h − 1 .. 2h − 1.
+    twiddles: Vec<Complex64>,
+}
+
+impl InverseFft {
+    /// The plan for length n (a power of two; other lengths are refused where it is used).
+    pub fn new(n: usize) -> Self {
+        let mut twiddles = Vec::with_capacity(n.saturating_sub(1));
+        let mut half = 1;
+        while half < n {
+            let stride = n / (2 * half);
+            // As e^{2πi (k stride)/n}: the same values as one table of n/2 twiddles.
+            twiddles
+                .extend((0..half).map(|k| {
+                    Complex64::from_polar(1.0, 2.0 * PI * (k * stride) as f64 / n as f64)
+                }));
+            half *= 2;
         }
+        InverseFft { n, twiddles }
     }
-    let twiddle: Vec<Complex64> = (0..n / 2)
-        .map(|k| Complex64::from_polar(1.0, 2.0 * PI * k as f64 / n as f64))
-        .collect();
-    let mut len = 2;
-    while len <= n {
-        let stride = n / len;
-        for start in (0..n).step_by(len) {
-            for k in 0..len / 2 {
-                let w = twiddle[k * stride];
-                let (a, b) = (data[start + k], data[start + k + len / 2] * w);
-                data[start + k] = a + b;
-                data[start + k + len / 2] = a - b;
+
+    /// The length this plan transforms.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Whether the length is 0.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Transform `data` (of the plan's length) in place.
+    pub fn run(&self, data: &mut [Complex64]) {
+        let n = data.len();
+        if n < 2 {
+            return;
+        }
+        debug_assert!(n == self.n && n.is_power_of_two());
+        let bits = n.trailing_zeros();
+        for i in 0..n {
+            let j = i.reverse_bits() >> (usize::BITS - bits);
+            if j > i {
+                data.swap(i, j);
             }
         }
-        len *= 2;
+        // The first stage's one twiddle is exactly 1: a sum and a difference.
+        for pair in data.chunks_exact_mut(2) {
+            let (x, y) = (pair[0], pair[1]);
+            pair[0] = x + y;
+            pair[1] = x - y;
+        }
+        let mut half = 2;
+        while half < n {
+            let twiddles = &self.twiddles[half - 1..2 * half - 1];
+            for start in (0..n).step_by(2 * half) {
+                let (lo, hi) = data[start..start + 2 * half].split_at_mut(half);
+                for k in 0..half {
+                    let (x, y) = (lo[k], hi[k] * twiddles[k]);
+                    lo[k] = x + y;
+                    hi[k] = x - y;
+                }
+            }
+            half *= 2;
+        }
     }
 }
 
 /// Two real outputs of grid tracks by one inverse FFT: `first` = track `a.0` at x_j − `a.1`,
 /// `second` = track `b.0` at x_j − `b.1`, x_j = j dx, j < M = `buf.len()`, with `period` = M dx.
 /// Exact at the samples (the offsets are phases), so a rear wheel's input is its front track
-/// delayed exactly. `buf` is scratch of a power-of-two length.
+/// delayed exactly. `buf` is scratch of a power-of-two length, `fft` the plan of that length.
 pub fn sample_fft_pair(
     a: (&Track, f64),
     b: (&Track, f64),
     period: f64,
+    fft: &InverseFft,
     buf: &mut [Complex64],
     first: &mut [f64],
     second: &mut [f64],
 ) -> Result<()> {
     crate::interrupt::check()?;
     let m = buf.len();
-    if !m.is_power_of_two() {
+    if !m.is_power_of_two() || m != fft.len() {
         return Err(KdsError::invalid_input(
             "FFT length",
-            format!("{m} is not a power of two"),
+            format!(
+                "{m} is not a power of two, or not the length {} of the plan",
+                fft.len()
+            ),
         ));
     }
     buf.fill(Complex64::new(0.0, 0.0));
@@ -79,7 +124,7 @@ pub fn sample_fft_pair(
             buf[m - k] += unit * shifted.conj() * 0.5;
         }
     }
-    inverse_fft(buf);
+    fft.run(buf);
     for ((b, f), s) in buf.iter().zip(first.iter_mut()).zip(second.iter_mut()) {
         *f = b.re;
         *s = b.im;
@@ -228,7 +273,8 @@ mod tests {
         let [l, r] = grid_tracks(&psd, BAND, period, 5, None);
         let mut buf = vec![Complex64::new(0.0, 0.0); m];
         let (mut a, mut b) = (vec![0.0; m], vec![0.0; m]);
-        sample_fft_pair((&l, 0.0), (&r, wb), period, &mut buf, &mut a, &mut b).unwrap();
+        let fft = InverseFft::new(m);
+        sample_fft_pair((&l, 0.0), (&r, wb), period, &fft, &mut buf, &mut a, &mut b).unwrap();
         let scale = l.amp.iter().map(|c| c.norm()).sum::<f64>();
         for j in [0, 1, 77, 2048, 4095] {
             let x = j as f64 * dx;
