@@ -114,7 +114,7 @@ def landscape_row(vehicle: kds.Vehicle, repeat: int) -> None:
     for threads in (2, 1):
         row(
             f"log|det| 200x200 grid, lumped, {threads} thread(s)",
-            timings(lambda: modal.log_abs_det(vehicle, grid, threads=threads), repeat),
+            timings(lambda n=threads: modal.log_abs_det(vehicle, grid, threads=n), repeat),
             base,
             f"max |difference| {diff:.1e}",
         )

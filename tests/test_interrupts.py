@@ -35,12 +35,12 @@ CASES: dict[str, tuple[str, str, str]] = {
     ),
     "landscape": (
         "from kds import modal",
-        "modal.landscape(v, 30.0, n=4096, threads=2)",
+        "modal.landscape(v, 30.0, n=4096, lines='distributed', threads=2)",
         "modal.landscape(v, 30.0, n=64, threads=2)",
     ),
     "det_search": (
         "",
-        "v.modes('det', band_hz=(0.0, 30.0), grid=3000)",
+        "v.modes('det', band_hz=(0.0, 1000.0), lines='distributed', grid=3000)",
         "v.modes('det')",
     ),
     "ride_monte_carlo": (
