@@ -1,7 +1,7 @@
 //! The spectral (exact) ride RMS: S_y = |W|² G_t (|h_L|² + |h_R|² + 2 γ Re(h_L h_R*)) over the
 //! band, by Gauss–Legendre on log-spaced panels.
 
-use super::system::{FrequencyResponse, RideSystem};
+use super::system::{FrequencyResponse, RideSystem, BATCH};
 use super::weighting::{gain_squared_of, Section, Weighting};
 use crate::error::{KdsError, Result};
 use crate::road::Road;
@@ -44,6 +44,18 @@ pub fn output_psd(
         .collect()
 }
 
+/// Refuse a frequency that is not finite and > 0 Hz.
+fn check_frequency(f: f64) -> Result<()> {
+    if f.is_finite() && f > 0.0 {
+        Ok(())
+    } else {
+        Err(KdsError::invalid_input(
+            "frequency",
+            format!("must be finite and > 0 Hz, got {f}"),
+        ))
+    }
+}
+
 /// S_y(f), with everything that does not depend on f built once.
 struct Integrand<'a> {
     response: FrequencyResponse,
@@ -71,14 +83,27 @@ impl<'a> Integrand<'a> {
     }
 
     fn psd(&mut self, f: f64) -> Result<f64> {
-        if !(f.is_finite() && f > 0.0) {
-            return Err(KdsError::invalid_input(
-                "frequency",
-                format!("must be finite and > 0 Hz, got {f}"),
-            ));
-        }
-        let road = self.road;
+        check_frequency(f)?;
         let h = self.response.at(f, &mut self.work)?;
+        self.psd_of(f, h)
+    }
+
+    /// S_y at the [`BATCH`] frequencies of a panel.
+    fn psd_batch(&mut self, f: &[f64; BATCH]) -> Result<[f64; BATCH]> {
+        for &fk in f {
+            check_frequency(fk)?;
+        }
+        let h = self.response.at_batch(f, &mut self.work)?;
+        let mut out = [0.0; BATCH];
+        for ((o, &fk), hk) in out.iter_mut().zip(f).zip(h) {
+            *o = self.psd_of(fk, hk)?;
+        }
+        Ok(out)
+    }
+
+    /// S_y at f from the responses h there.
+    fn psd_of(&self, f: f64, h: [Complex64; 4]) -> Result<f64> {
+        let road = self.road;
         let delay = Complex64::from_polar(1.0, -2.0 * PI * f * self.delay);
         let (hl, hr) = (h[0] + h[2] * delay, h[1] + h[3] * delay);
         let gamma = road.gamma(f / road.speed);
@@ -139,9 +164,10 @@ fn integrate(mut integrand: Integrand<'_>, panels: usize) -> Result<f64> {
             crate::interrupt::check()?;
         }
         let mid = u_lo + (p as f64 + 0.5) * du;
-        for (xi, wi) in GL8 {
-            let f = (mid + 0.5 * du * xi).exp();
-            total += wi * 0.5 * du * f * integrand.psd(f)?;
+        let f: [f64; BATCH] = std::array::from_fn(|k| (mid + 0.5 * du * GL8[k].0).exp());
+        let psd = integrand.psd_batch(&f)?;
+        for ((&(_, wi), fk), sk) in GL8.iter().zip(f).zip(psd) {
+            total += wi * 0.5 * du * fk * sk;
         }
     }
     // Each term is finite (`Integrand::psd` checks), but their sum may still overflow.

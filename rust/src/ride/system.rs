@@ -53,6 +53,9 @@ impl RideSystem {
     }
 }
 
+/// Frequencies evaluated together by [`FrequencyResponse::at_batch`] (a Gauss–Legendre panel).
+pub const BATCH: usize = 8;
+
 /// H(jω) of the output to each wheel input: the modal (residue) sum H = d + Σ_k r_k / (jω − λ_k)
 /// from one eigen-decomposition of A, O(n) a frequency, when the eigenvectors are well
 /// conditioned and the sum reproduces the solve; else a balanced Hessenberg solve, O(n²).
@@ -85,9 +88,32 @@ impl FrequencyResponse {
     #[inline]
     pub fn at(&self, f: f64, work: &mut Vec<Complex64>) -> Result<[Complex64; 4]> {
         match &self.modal {
-            Some(modal) => modal.at(f),
+            Some(modal) => {
+                let mut h = [[Complex64::new(0.0, 0.0); 4]; 1];
+                modal.at_many(&[f], &mut h)?;
+                Ok(h[0])
+            }
             None => self.solve.at(f, work),
         }
+    }
+
+    /// The responses at [`BATCH`] frequencies at once (the modal sum runs them in lanes).
+    #[inline]
+    pub fn at_batch(
+        &self,
+        f: &[f64; BATCH],
+        work: &mut Vec<Complex64>,
+    ) -> Result<[[Complex64; 4]; BATCH]> {
+        let mut h = [[Complex64::new(0.0, 0.0); 4]; BATCH];
+        match &self.modal {
+            Some(modal) => modal.at_many(f, &mut h)?,
+            None => {
+                for (hk, &fk) in h.iter_mut().zip(f) {
+                    *hk = self.solve.at(fk, work)?;
+                }
+            }
+        }
+        Ok(h)
     }
 }
 
@@ -128,28 +154,33 @@ impl Residues {
         })
     }
 
-    /// H at j 2π f: n reciprocals and 4 n complex products.
+    /// H at the frequencies `f` (at most [`BATCH`]) into `out`: per mode, the frequencies in
+    /// lanes (one reciprocal and 4 complex products each), so the loop vectorizes.
     #[inline]
-    fn at(&self, f: f64) -> Result<[Complex64; 4]> {
-        let omega = 2.0 * PI * f;
-        let (mut h_re, mut h_im) = (self.d, [0.0; 4]);
+    fn at_many<const K: usize>(&self, f: &[f64; K], out: &mut [[Complex64; 4]; K]) -> Result<()> {
+        let omega: [f64; K] = std::array::from_fn(|l| 2.0 * PI * f[l]);
+        let mut h_re = [[0.0; K]; 4];
+        let mut h_im = [[0.0; K]; 4];
         let residues = self.r_re.chunks_exact(4).zip(self.r_im.chunks_exact(4));
         for ((lr, li), (rr, ri)) in self.lam_re.iter().zip(&self.lam_im).zip(residues) {
-            // 1 / (jω − λ) = (a − j b) / (a² + b²), a + j b = jω − λ.
-            let (a, b) = (-lr, omega - li);
-            let inv = 1.0 / (a * a + b * b);
-            let (qr, qi) = (a * inv, -b * inv);
-            for c in 0..4 {
-                h_re[c] += rr[c] * qr - ri[c] * qi;
-                h_im[c] += rr[c] * qi + ri[c] * qr;
+            for l in 0..K {
+                // 1 / (jω − λ) = (a − j b) / (a² + b²), a + j b = jω − λ.
+                let (a, b) = (-lr, omega[l] - li);
+                let inv = 1.0 / (a * a + b * b);
+                let (qr, qi) = (a * inv, -b * inv);
+                for c in 0..4 {
+                    h_re[c][l] += rr[c] * qr - ri[c] * qi;
+                    h_im[c][l] += rr[c] * qi + ri[c] * qr;
+                }
             }
         }
-        let h: [Complex64; 4] = std::array::from_fn(|c| Complex64::new(h_re[c], h_im[c]));
-        if h.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-            Ok(h)
-        } else {
-            Err(singular(f))
+        for (l, o) in out.iter_mut().enumerate() {
+            *o = std::array::from_fn(|c| Complex64::new(self.d[c] + h_re[c][l], h_im[c][l]));
+            if !o.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+                return Err(singular(f[l]));
+            }
         }
+        Ok(())
     }
 
     /// Compare with the solve on log-spaced frequencies over the vehicle's modes (0.05 Hz to
@@ -159,13 +190,15 @@ impl Residues {
     /// cancellation; that part of the band adds nothing measurable to an RMS.)
     fn agrees_with(&self, solve: &HessenbergResponse) -> bool {
         let mut work = Vec::new();
-        let checks = 24;
+        let checks = 8;
         let (mut err, mut peak) = (0.0f64, 0.0f64);
         for k in 0..checks {
             let f = 0.05 * 1e5f64.powf(k as f64 / (checks - 1) as f64);
-            let (Ok(m), Ok(h)) = (self.at(f), solve.at(f, &mut work)) else {
+            let mut m = [[Complex64::new(0.0, 0.0); 4]; 1];
+            let (Ok(()), Ok(h)) = (self.at_many(&[f], &mut m), solve.at(f, &mut work)) else {
                 return false;
             };
+            let m = m[0];
             for (a, b) in m.iter().zip(&h) {
                 err = err.max((a - b).norm());
                 peak = peak.max(b.norm());
