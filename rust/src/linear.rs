@@ -127,6 +127,26 @@ impl Eigen {
         })
     }
 
+    /// One eigenvalue per complex pair (its Im > 0 member) and each real one, as (index,
+    /// whether it stands for a pair); None when some Im < 0 eigenvalue has no conjugate (not a
+    /// real matrix's spectrum, to rounding).
+    pub fn representatives(&self) -> Option<Vec<(usize, bool)>> {
+        let lam = &self.values;
+        let real = |l: &Complex64| l.im.abs() <= 1e-12 * l.norm();
+        let reps: Vec<(usize, bool)> = (0..lam.len())
+            .filter(|&k| real(&lam[k]) || lam[k].im > 0.0)
+            .map(|k| (k, !real(&lam[k])))
+            .collect();
+        let paired = (0..lam.len())
+            .filter(|&k| !real(&lam[k]) && lam[k].im < 0.0)
+            .all(|k| {
+                reps.iter()
+                    .any(|&(j, _)| (lam[j] - lam[k].conj()).norm() <= 1e-10 * lam[k].norm())
+            });
+        let pairs = reps.iter().filter(|r| r.1).count();
+        (paired && reps.len() + pairs == lam.len()).then_some(reps)
+    }
+
     /// Whether the eigenvector basis is good enough to compute with
     /// (κ₁(V) ≤ [`MAX_EIGENVECTOR_CONDITION`]).
     pub fn is_well_conditioned(&self) -> bool {

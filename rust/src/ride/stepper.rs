@@ -179,30 +179,17 @@ impl ModalStepper {
         let (v, w, scale) = (&eig.vectors, eig.inverse.as_ref()?, &eig.scale);
         let lam = &eig.values;
         // One representative (Im λ > 0) per pair, each real root; every Im λ < 0 needs its pair.
-        let real = |l: &Complex64| l.im.abs() <= 1e-12 * l.norm();
-        let reps: Vec<usize> = (0..n)
-            .filter(|&k| real(&lam[k]) || lam[k].im > 0.0)
-            .collect();
-        let paired = (0..n)
-            .filter(|&k| !real(&lam[k]) && lam[k].im < 0.0)
-            .all(|k| {
-                reps.iter()
-                    .any(|&j| (lam[j] - lam[k].conj()).norm() <= 1e-10 * lam[k].norm())
-            });
-        let pairs = reps.iter().filter(|&&k| !real(&lam[k])).count();
-        if !paired || reps.len() + pairs != n {
-            return None;
-        }
+        let reps = eig.representatives()?;
         let mut modal = ModalStepper {
             blocks: vec![Block::default(); reps.len().div_ceil(LANES)],
             d: dense.d,
         };
-        for (slot, &k) in reps.iter().enumerate() {
+        for (slot, &(k, pair)) in reps.iter().enumerate() {
             let (b, l) = (&mut modal.blocks[slot / LANES], slot % LANES);
-            let lam_k = if real(&lam[k]) {
-                Complex64::new(lam[k].re, 0.0)
-            } else {
+            let lam_k = if pair {
                 lam[k]
+            } else {
+                Complex64::new(lam[k].re, 0.0)
             };
             b.lam_re[l] = lam_k.re;
             b.lam_im[l] = lam_k.im;
@@ -211,7 +198,7 @@ impl ModalStepper {
                 let g = &dense.g[col * n..(col + 1) * n];
                 (0..n).map(|i| w[(k, i)] * (g[i] / scale[i])).sum()
             };
-            let weight = if real(&lam[k]) { 1.0 } else { 2.0 };
+            let weight = if pair { 2.0 } else { 1.0 };
             let c: Complex64 = (0..n)
                 .map(|i| v[(i, k)] * (dense.c[i] * scale[i]))
                 .sum::<Complex64>()

@@ -117,60 +117,109 @@ impl FrequencyResponse {
     }
 }
 
-/// The residues r_{k,c} = (c V)_k (V⁻¹ B)_{k,c} and poles λ_k of H, structure of arrays.
+/// The residues r_{k,c} = (c V)_k (V⁻¹ B)_{k,c} and poles λ_k of H, structure of arrays. A
+/// conjugate pair is one term: r/(s − λ) + r̄/(s − λ̄) = (2 Re r · s − 2 Re(r λ̄)) /
+/// (s² − 2 Re λ · s + |λ|²), one reciprocal for both.
 struct Residues {
-    lam_re: Vec<f64>,
-    lam_im: Vec<f64>,
-    /// r_{k,c} at index 4 k + c.
-    r_re: Vec<f64>,
-    r_im: Vec<f64>,
+    /// Real poles and their residues r_{k,c} at 4 k + c.
+    real_lam: Vec<f64>,
+    real_r_re: Vec<f64>,
+    real_r_im: Vec<f64>,
+    /// Pairs: |λ|², 2 Re λ, and per input −2 Re(r λ̄), 2 Re r at 4 k + c.
+    pair_norm: Vec<f64>,
+    pair_twice_re: Vec<f64>,
+    pair_alpha: Vec<f64>,
+    pair_beta: Vec<f64>,
     d: [f64; 4],
 }
 
 impl Residues {
     /// The residue form of `sys`, or None when A has no well-conditioned eigenvector basis
-    /// (κ₁(V) above [`crate::linear::MAX_EIGENVECTOR_CONDITION`]).
+    /// (κ₁(V) above [`crate::linear::MAX_EIGENVECTOR_CONDITION`]) or its spectrum is not in
+    /// conjugate pairs.
     fn new(sys: &RideSystem) -> Option<Self> {
         let n = sys.a.nrows();
         let eig = Eigen::new(&sys.a).ok().filter(Eigen::is_well_conditioned)?;
         let (v, w, scale) = (&eig.vectors, eig.inverse.as_ref()?, &eig.scale);
-        // In balanced coordinates: c D and D⁻¹ B.
-        let (mut r_re, mut r_im) = (vec![0.0; 4 * n], vec![0.0; 4 * n]);
-        for k in 0..n {
+        let mut res = Residues {
+            real_lam: Vec::new(),
+            real_r_re: Vec::new(),
+            real_r_im: Vec::new(),
+            pair_norm: Vec::new(),
+            pair_twice_re: Vec::new(),
+            pair_alpha: Vec::new(),
+            pair_beta: Vec::new(),
+            d: sys.d,
+        };
+        for (k, pair) in eig.representatives()? {
+            // In balanced coordinates: c D and D⁻¹ B.
             let cv: Complex64 = (0..n).map(|i| v[(i, k)] * (sys.c[i] * scale[i])).sum();
+            let lam = eig.values[k];
+            if pair {
+                res.pair_norm.push(lam.norm_sqr());
+                res.pair_twice_re.push(2.0 * lam.re);
+            } else {
+                res.real_lam.push(lam.re);
+            }
             for c in 0..4 {
                 let wb: Complex64 = (0..n).map(|i| w[(k, i)] * (sys.b[(i, c)] / scale[i])).sum();
                 let r = cv * wb;
-                r_re[4 * k + c] = r.re;
-                r_im[4 * k + c] = r.im;
+                if pair {
+                    res.pair_alpha.push(-2.0 * (r * lam.conj()).re);
+                    res.pair_beta.push(2.0 * r.re);
+                } else {
+                    res.real_r_re.push(r.re);
+                    res.real_r_im.push(r.im);
+                }
             }
         }
-        Some(Residues {
-            lam_re: eig.values.iter().map(|l| l.re).collect(),
-            lam_im: eig.values.iter().map(|l| l.im).collect(),
-            r_re,
-            r_im,
-            d: sys.d,
-        })
+        Some(res)
     }
 
-    /// H at the frequencies `f` (at most [`BATCH`]) into `out`: per mode, the frequencies in
+    /// H at the frequencies `f` (at most [`BATCH`]) into `out`: per pole, the frequencies in
     /// lanes (one reciprocal and 4 complex products each), so the loop vectorizes.
     #[inline]
     fn at_many<const K: usize>(&self, f: &[f64; K], out: &mut [[Complex64; 4]; K]) -> Result<()> {
         let omega: [f64; K] = std::array::from_fn(|l| 2.0 * PI * f[l]);
         let mut h_re = [[0.0; K]; 4];
         let mut h_im = [[0.0; K]; 4];
-        let residues = self.r_re.chunks_exact(4).zip(self.r_im.chunks_exact(4));
-        for ((lr, li), (rr, ri)) in self.lam_re.iter().zip(&self.lam_im).zip(residues) {
+        let reals = self
+            .real_r_re
+            .chunks_exact(4)
+            .zip(self.real_r_im.chunks_exact(4));
+        for (lr, (rr, ri)) in self.real_lam.iter().zip(reals) {
             for l in 0..K {
                 // 1 / (jω − λ) = (a − j b) / (a² + b²), a + j b = jω − λ.
-                let (a, b) = (-lr, omega[l] - li);
+                let (a, b) = (-lr, omega[l]);
                 let inv = 1.0 / (a * a + b * b);
                 let (qr, qi) = (a * inv, -b * inv);
                 for c in 0..4 {
                     h_re[c][l] += rr[c] * qr - ri[c] * qi;
                     h_im[c][l] += rr[c] * qi + ri[c] * qr;
+                }
+            }
+        }
+        let pairs = self.pair_norm.iter().zip(&self.pair_twice_re);
+        let numerators = self
+            .pair_alpha
+            .chunks_exact(4)
+            .zip(self.pair_beta.chunks_exact(4));
+        for ((norm, twice_re), (alpha, beta)) in pairs.zip(numerators) {
+            for l in 0..K {
+                // 1 / (|λ|² − ω² − j 2 Re λ ω), then times (α + j β ω) per input.
+                let (a, b) = (norm - omega[l] * omega[l], -twice_re * omega[l]);
+                let d2 = a * a + b * b;
+                // Far above every pole (ω² overflows) the term is 0, not ∞ · 0.
+                let inv = if d2.is_finite() { 1.0 / d2 } else { 0.0 };
+                let (qr, qi) = if d2.is_finite() {
+                    (a * inv, -b * inv)
+                } else {
+                    (0.0, 0.0)
+                };
+                for c in 0..4 {
+                    let (nr, ni) = (alpha[c], beta[c] * omega[l]);
+                    h_re[c][l] += nr * qr - ni * qi;
+                    h_im[c][l] += nr * qi + ni * qr;
                 }
             }
         }
