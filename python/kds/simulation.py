@@ -14,6 +14,14 @@ The integration runs in the Rust core (``kds._core``), the GIL released:
 - ``method="exact"``: exact discretization of the linear model (``dynamics="linear"`` only),
   first-order hold of the inputs sampled every ``dt`` (exact for the input interpolant when its
   break points lie on that grid).
+- ``method="exponential"``: ETDRK4 (Cox & Matthews 2002) for the nonlinear model: the linear
+  part about equilibrium — where the stiff, nearly undamped 1.7 kHz modes are — and the
+  piecewise-linear input integrated exactly (matrix exponential and φ-functions), only the
+  small nonlinear remainder by the Runge–Kutta stages, so the step is set by the mechanical
+  time scale, not the RK4 stability limit. Steps of ``dt`` (default
+  ``DEFAULT_EXPONENTIAL_DT`` = 5 ms), ended early at every output sample and every sample of
+  the input (none is stepped over). About 1e-8 relative error in the fishhook's peak roll at
+  5 ms (``benches/bench_integrators.py``). ``dynamics="nonlinear"`` only.
 
 Every run reports NaN/Inf, an emptied chamber, a non-positive pressure or a collapsed step
 with the time and the cause; a nonlinear VKDS run in which an accumulator falls below its
@@ -248,6 +256,12 @@ def _resolve(
 ) -> tuple[float, float | None, float]:
     choice("method", method, METHODS)
     choice("dynamics", dynamics, DYNAMICS)
+    if method == "exponential" and dynamics != "nonlinear":
+        raise InvalidInputError.of(
+            "method",
+            "'exponential' integrates the nonlinear model about its linearization; the linear "
+            "model itself is solved exactly by method='exact'",
+        )
     if method == "exact" and dynamics != "linear":
         raise InvalidInputError.of(
             "method",
@@ -262,7 +276,7 @@ def _resolve(
     step = None if dt is None else positive("dt", dt, "s")
     if sample_dt is None:
         sample = SAMPLE_DT if step is None else max(SAMPLE_DT, step)
-        if step is not None and method != "adaptive":
+        if step is not None and method in ("rk4", "exact"):
             # A whole number of steps per sample.
             sample = step * max(1, round(sample / step))
     else:
@@ -272,6 +286,8 @@ def _resolve(
             step = default_dt(vehicle, sample)
         elif method == "exact":
             step = sample
+        elif method == "exponential":
+            step = _core.DEFAULT_EXPONENTIAL_DT
     return end, step, sample
 
 
@@ -351,8 +367,10 @@ def simulate(
         End time (s); default the scenario's duration.
     dt : float, optional
         Step (s) of ``rk4`` (default: :func:`default_dt`, 1e-4 s for the paper VKDS) and
-        ``exact`` (default ``sample_dt``); the first step guess of ``adaptive``.
-    method : {"rk4", "adaptive", "exact"}
+        ``exact`` (default ``sample_dt``); the first step guess of ``adaptive``; the longest
+        step of ``exponential`` (default 5e-3 s; steps also end at every output and input
+        sample).
+    method : {"rk4", "adaptive", "exact", "exponential"}
     dynamics : {"nonlinear", "linear"}
         The equations integrated: MODEL.md's nonlinear model, or its linearization about
         static equilibrium (``exact`` requires ``"linear"``).

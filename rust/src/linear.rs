@@ -209,6 +209,93 @@ impl Discretized {
     }
 }
 
+// ---- φ-functions (exponential integrators) ---------------------------------------------------
+
+/// e^X and the φ-functions φ_k(X) = Σ_j X^j / (j + k)! (φ_0 = e^X) that exponential integrators
+/// weight their stages with: [φ_0(hA), …, φ_p(hA)] and the same at h/2, as (full, half).
+///
+/// Scaling and modified squaring (Skaflestad & Wright, "The scaling and modified squaring method
+/// for matrix functions related to the exponential", Appl. Numer. Math. 59, 2009): after
+/// balancing (exact powers of two), Y = hA / 2^s with ‖Y‖₁ ≤ 1/2, φ_p(Y) by its Taylor series
+/// (degree 13: truncation below 1e-17), the lower φ_k by φ_{k−1} = Y φ_k + I/(k−1)! (no
+/// cancellation, unlike X⁻¹(φ_{k−1} − I/(k−1)!), which loses everything on a slow mode), then
+/// s doublings φ_k(2Y) = 2^{−k} [e^Y φ_k(Y) + Σ_{j=1..k} φ_j(Y)/(k−j)!]. At least one doubling is
+/// done, so the h/2 set is the one before the last.
+pub fn phi_functions(
+    a: &DMatrix<f64>,
+    h: f64,
+    p: usize,
+) -> Result<(Vec<DMatrix<f64>>, Vec<DMatrix<f64>>)> {
+    let n = a.nrows();
+    if !(h.is_finite() && h > 0.0) {
+        return Err(KdsError::invalid_input(
+            "step",
+            format!("must be finite and > 0 s, got {h}"),
+        ));
+    }
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(KdsError::invalid_input(
+            "phi functions",
+            "matrix has a NaN or Inf entry",
+        ));
+    }
+    let d = balance(a);
+    let x = DMatrix::from_fn(n, n, |i, j| h * a[(i, j)] * d[j] / d[i]);
+    let norm1 = (0..n)
+        .map(|j| x.column(j).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    const THETA: f64 = 0.5;
+    const DEGREE: usize = 13;
+    let squarings = if norm1 > THETA {
+        ((norm1 / THETA).log2().ceil() as i32).max(1)
+    } else {
+        1
+    };
+    let y = &x / 2f64.powi(squarings);
+    let id = DMatrix::<f64>::identity(n, n);
+    let fact = |k: usize| (1..=k).map(|i| i as f64).product::<f64>();
+    // φ_p(Y) by Horner, then down to φ_0.
+    let mut top = &id / fact(DEGREE + p);
+    for j in (0..DEGREE).rev() {
+        top = &y * top + &id / fact(j + p);
+    }
+    let mut phi = vec![top];
+    for k in (1..=p).rev() {
+        let lower = &y * &phi[0] + &id / fact(k - 1);
+        phi.insert(0, lower);
+    }
+    let mut half = phi.clone();
+    for _ in 0..squarings {
+        half = phi.clone();
+        let e = &half[0];
+        phi[0] = e * e;
+        for k in 1..=p {
+            let mut acc = e * &half[k];
+            for j in 1..=k {
+                acc += &half[j] / fact(k - j);
+            }
+            phi[k] = acc / 2f64.powi(k as i32);
+        }
+    }
+    let unbalance = |m: &mut DMatrix<f64>| {
+        for i in 0..n {
+            for j in 0..n {
+                m[(i, j)] *= d[i] / d[j];
+            }
+        }
+    };
+    for m in phi.iter_mut().chain(half.iter_mut()) {
+        unbalance(m);
+    }
+    if phi.iter().any(|m| m.iter().any(|v| !v.is_finite())) {
+        return Err(KdsError::invalid_input(
+            "phi functions",
+            "overflowed (is the step far beyond the slowest growth time of an unstable system?)",
+        ));
+    }
+    Ok((phi, half))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -267,5 +354,60 @@ mod tests {
         }
         let t = 10.0 * dt;
         assert!((x[0] - (t - 1.0 + (-t).exp())).abs() < 1e-13);
+    }
+
+    #[test]
+    fn phi_functions_match_the_augmented_exponential() {
+        // exp [[hA, I, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]] holds e^{hA}, φ1, φ2, φ3
+        // in its first block row: an independent derivation through `expm`.
+        let a = DMatrix::from_row_slice(
+            3,
+            3,
+            &[-1.0, 200.0, 0.5, -300.0, -0.2, 1e3, 0.3, -1e3, -2.0],
+        );
+        let h = 0.05;
+        let (full, half) = phi_functions(&a, h, 3).unwrap();
+        for (set, step) in [(&full, h), (&half, h / 2.0)] {
+            let mut aug = DMatrix::zeros(12, 12);
+            aug.view_mut((0, 0), (3, 3)).copy_from(&(&a * step));
+            for k in 0..3 {
+                aug.view_mut((3 * k, 3 * k + 3), (3, 3))
+                    .fill_with_identity();
+            }
+            let e = expm(&aug).unwrap();
+            for (k, m) in set.iter().enumerate() {
+                let want = e.view((0, 3 * k), (3, 3));
+                let scale = want.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                let diff = (m - want).iter().map(|v| v.abs()).fold(0.0, f64::max);
+                assert!(diff < 1e-11 * scale, "phi_{k} at {step}: {diff:e} of {scale:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn phi_functions_of_a_scalar_are_the_closed_forms() {
+        // φ1(z) = (e^z − 1)/z, φ2 = (e^z − 1 − z)/z², φ3 = (e^z − 1 − z − z²/2)/z³.
+        let z: f64 = -3.7;
+        let a = DMatrix::from_element(1, 1, z);
+        let (full, _) = phi_functions(&a, 1.0, 3).unwrap();
+        let want = [
+            z.exp(),
+            z.exp_m1() / z,
+            (z.exp_m1() - z) / (z * z),
+            (z.exp_m1() - z - z * z / 2.0) / (z * z * z),
+        ];
+        for (k, w) in want.iter().enumerate() {
+            assert!((full[k][(0, 0)] - w).abs() < 1e-14 * w.abs(), "phi_{k}");
+        }
+        // A slow mode (z → 0) keeps full accuracy: φ_k(0) = 1/k!.
+        let z = 1e-9;
+        let (full, _) = phi_functions(&DMatrix::from_element(1, 1, z), 1.0, 3).unwrap();
+        // φ_k(z) = 1/k! + z/(k+1)! + O(z²).
+        for (k, w) in [1.0 + z, 1.0 + z / 2.0, 0.5 + z / 6.0, 1.0 / 6.0 + z / 24.0]
+            .iter()
+            .enumerate()
+        {
+            assert!((full[k][(0, 0)] - w).abs() < 1e-15 * w, "phi_{k} near 0");
+        }
     }
 }

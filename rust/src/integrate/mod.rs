@@ -13,6 +13,7 @@
 
 mod dopri;
 mod exact;
+mod exponential;
 mod recorder;
 mod rk4;
 pub mod stability;
@@ -28,6 +29,8 @@ use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use dopri::{dopri_run, Control};
 use exact::exact_run;
+pub use exponential::DEFAULT_EXPONENTIAL_DT;
+use exponential::exponential_run;
 use rk4::rk4_run;
 use system::{Linear, Nonlinear, System, BUF};
 
@@ -40,20 +43,24 @@ pub enum Method {
     Adaptive,
     /// Exact discretization of the linear model (first-order hold of the input).
     Exact,
+    /// ETDRK4 on the linearization about equilibrium (nonlinear model): the stiff linear part
+    /// exactly, the nonlinear remainder by the Runge–Kutta stages; steps of at most `dt`.
+    Exponential,
 }
 
 impl Method {
     /// The names [`Method::parse`] accepts (the canonical ones; "dopri5" is an alias).
-    pub const NAMES: [&'static str; 3] = ["rk4", "adaptive", "exact"];
+    pub const NAMES: [&'static str; 4] = ["rk4", "adaptive", "exact", "exponential"];
 
     pub fn parse(name: &str) -> Result<Self> {
         match name {
             "rk4" => Ok(Method::Rk4),
             "adaptive" | "dopri5" => Ok(Method::Adaptive),
             "exact" => Ok(Method::Exact),
+            "exponential" | "etdrk4" => Ok(Method::Exponential),
             other => Err(KdsError::invalid_input(
                 "method",
-                format!("must be 'rk4', 'adaptive' or 'exact', got '{other}'"),
+                format!("must be 'rk4', 'adaptive', 'exact' or 'exponential', got '{other}'"),
             )),
         }
     }
@@ -63,6 +70,7 @@ impl Method {
             Method::Rk4 => "rk4",
             Method::Adaptive => "adaptive",
             Method::Exact => "exact",
+            Method::Exponential => "exponential",
         }
     }
 }
@@ -180,6 +188,13 @@ impl SimOptions {
                 "method",
                 "'exact' discretizes the linear model only: pass dynamics='linear', or use \
                  method='rk4' or 'adaptive' for the nonlinear model",
+            ));
+        }
+        if self.method == Method::Exponential && self.dynamics == Dynamics::Linear {
+            return Err(KdsError::invalid_input(
+                "method",
+                "'exponential' integrates the nonlinear model about its linearization; the \
+                 linear model itself is solved exactly by method='exact'",
             ));
         }
         if self.track_energy && self.dynamics == Dynamics::Linear {
@@ -394,6 +409,10 @@ fn march<S: System>(
 ) -> Result<Trajectory> {
     let mut x = [0.0; BUF];
     x[..x0.len()].copy_from_slice(x0);
+    if opts.method == Method::Exponential {
+        let h = opts.dt.unwrap_or(DEFAULT_EXPONENTIAL_DT);
+        return exponential_run(sys, model, input, &mut x, span, h);
+    }
     if opts.method == Method::Rk4 {
         let dt = needs_step(opts)?;
         let limit = rk4_stability_limit(&model.linearize().0)?;

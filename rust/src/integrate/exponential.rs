@@ -1,0 +1,685 @@
+//! The exponential integrator ETDRK4 (Cox & Matthews, "Exponential time differencing for stiff
+//! systems", J. Comput. Phys. 176, 2002) on the linearization about static equilibrium, for the
+//! nonlinear model.
+//!
+//! With y = x − x_eq, ẏ = A y + B u(t) + N(y, u), N = f(x_eq + y, u) − A y − B u. The linear
+//! part — where the stiffness is: the nearly undamped 1.7 kHz hydraulic and half-bar modes — is
+//! integrated exactly through e^{hA} and the φ-functions ([`phi_functions`]); the input, linear
+//! on each step because no step crosses one of its samples, exactly too (h φ₁ B u₀ + h² φ₂ B u̇);
+//! only the remainder N goes through the four Runge–Kutta stages. N is small and slow (the
+//! chamber stiffness E/V and the gas law drift with the stroke and the accumulator pressure), so
+//! the step is set by the mechanical time scale, not by RK4's 2.6e-4 s stability limit.
+//!
+//! Only the rows where N is not zero enter the stage sums: the mechanical equations are linear
+//! in the state (springs, dampers, tyres, bars, cylinder force linear in the pressures), so N
+//! lives in the hydraulic block (and the work quadratures). Which rows these are is found by
+//! evaluating N at a few states around equilibrium, so a model change that makes another row
+//! nonlinear is picked up, not silently dropped.
+//!
+//! Steps are of length `h` except where they end early at a sample of the input or at t_end;
+//! output samples inside a step come from the method's dense output. The φ-functions of each
+//! distinct step length (and sample offset) are computed once and kept.
+
+use super::recorder::Recorder;
+use super::system::{System, BUF};
+use super::trajectory::{Stats, Trajectory};
+use super::{default_atol, integration_error, sample_times, Span};
+use crate::error::Result;
+use crate::linear::phi_functions;
+use crate::model::{Model, N_INPUTS};
+use crate::signal::InputSignal;
+use nalgebra::DMatrix;
+
+/// Default step of the exponential method (s): relative error about 1e-8 in the peak roll of
+/// the paper's fishhook (see `benches/bench_integrators.py`).
+pub const DEFAULT_EXPONENTIAL_DT: f64 = 5e-3;
+
+/// Distinct step lengths whose φ-functions are kept (a run with regular inputs needs two or
+/// three; an irregular series would otherwise grow the cache without bound).
+const CACHE: usize = 16;
+
+/// A column-major `rows × cols` matrix, for `out += M v` as axpy loops that vectorize.
+#[derive(Clone)]
+struct ColMajor {
+    rows: usize,
+    data: Vec<f64>,
+}
+
+impl ColMajor {
+    /// The columns `cols` of `m`, times `scale`.
+    fn columns(m: &DMatrix<f64>, cols: &[usize], scale: f64) -> Self {
+        let rows = m.nrows();
+        let mut data = Vec::with_capacity(rows * cols.len());
+        for &j in cols {
+            data.extend(m.column(j).iter().map(|v| scale * v));
+        }
+        ColMajor { rows, data }
+    }
+
+    fn all(m: &DMatrix<f64>, scale: f64) -> Self {
+        let cols: Vec<usize> = (0..m.ncols()).collect();
+        Self::columns(m, &cols, scale)
+    }
+
+    /// out[..rows] += M v.
+    #[inline(always)]
+    fn mul_add(&self, v: &[f64], out: &mut [f64]) {
+        let out = &mut out[..self.rows];
+        for (col, &vj) in self.data.chunks_exact(self.rows).zip(v) {
+            for (o, &m) in out.iter_mut().zip(col) {
+                *o += m * vj;
+            }
+        }
+    }
+}
+
+/// The matrices of one step length h: e^{hA}, e^{hA/2}, the φ-weights of the stages on the
+/// rows where N lives, and the exact input terms.
+struct StepMatrices {
+    h: f64,
+    e_full: ColMajor,
+    e_half: ColMajor,
+    /// (h/2) φ₁(hA/2) on the nonlinear columns: the half-step stages.
+    q1: ColMajor,
+    /// h (φ₁ − 3φ₂ + 4φ₃), 2h (φ₂ − 2φ₃), h (4φ₃ − φ₂) at hA: the final combination.
+    f1: ColMajor,
+    f2: ColMajor,
+    f3: ColMajor,
+    /// Input over half a step (u₀ and its rate) and over the whole one.
+    half_u: ColMajor,
+    half_rate: ColMajor,
+    full_u: ColMajor,
+    full_rate: ColMajor,
+}
+
+impl StepMatrices {
+    fn new(lin: &Linearization, h: f64) -> Result<Self> {
+        let (full, half) = phi_functions(&lin.a, h, 3)?;
+        let rows = &lin.rows;
+        let f1 = &full[1] - 3.0 * &full[2] + 4.0 * &full[3];
+        let f2 = &full[2] - 2.0 * &full[3];
+        let f3 = 4.0 * &full[3] - &full[2];
+        let hh = 0.5 * h;
+        Ok(StepMatrices {
+            h,
+            e_full: ColMajor::all(&full[0], 1.0),
+            e_half: ColMajor::all(&half[0], 1.0),
+            q1: ColMajor::columns(&half[1], rows, hh),
+            f1: ColMajor::columns(&f1, rows, h),
+            f2: ColMajor::columns(&f2, rows, 2.0 * h),
+            f3: ColMajor::columns(&f3, rows, h),
+            half_u: ColMajor::all(&(&half[1] * &lin.b), hh),
+            half_rate: ColMajor::all(&(&half[2] * &lin.b), hh * hh),
+            full_u: ColMajor::all(&(&full[1] * &lin.b), h),
+            full_rate: ColMajor::all(&(&full[2] * &lin.b), h * h),
+        })
+    }
+}
+
+/// The linear part of the integrated system (the model's A and B, zero rows and columns for
+/// the work quadratures), its equilibrium and the rows of the nonlinear remainder.
+struct Linearization {
+    n: usize,
+    a: DMatrix<f64>,
+    b: DMatrix<f64>,
+    x_eq: [f64; BUF],
+    /// Rows where N(y, u) is not identically zero.
+    rows: Vec<usize>,
+    /// A and B on those rows, row-major.
+    a_rows: Vec<f64>,
+    b_rows: Vec<f64>,
+}
+
+impl Linearization {
+    fn new<S: System>(sys: &S, model: &Model) -> Self {
+        let n = sys.n();
+        let nm = sys.n_model();
+        let (a0, b0) = model.linearize();
+        let a = DMatrix::from_fn(n, n, |i, j| if i < nm && j < nm { a0[(i, j)] } else { 0.0 });
+        let b = DMatrix::from_fn(n, N_INPUTS, |i, k| if i < nm { b0[(i, k)] } else { 0.0 });
+        let mut x_eq = [0.0; BUF];
+        x_eq[..nm].copy_from_slice(&model.equilibrium());
+        let mut lin = Linearization {
+            n,
+            a,
+            b,
+            x_eq,
+            rows: Vec::new(),
+            a_rows: Vec::new(),
+            b_rows: Vec::new(),
+        };
+        let rows = lin.nonlinear_rows(sys, model);
+        lin.set_rows(rows);
+        lin
+    }
+
+    fn set_rows(&mut self, rows: Vec<usize>) {
+        let n = self.n;
+        self.a_rows = rows
+            .iter()
+            .flat_map(|&r| (0..n).map(move |j| (r, j)))
+            .map(|(r, j)| self.a[(r, j)])
+            .collect();
+        self.b_rows = rows
+            .iter()
+            .flat_map(|&r| (0..N_INPUTS).map(move |k| (r, k)))
+            .map(|(r, k)| self.b[(r, k)])
+            .collect();
+        self.rows = rows;
+    }
+
+    /// The hydraulic block and the work quadratures, and any other row where f − A y − B u
+    /// exceeds rounding at one of a few states spread around equilibrium (state scales of
+    /// [`default_atol`]: 1 cm, 0.1 m/s, 1 bar, 1e-5 m³/s).
+    fn nonlinear_rows<S: System>(&self, sys: &S, model: &Model) -> Vec<usize> {
+        let (n, nm) = (self.n, sys.n_model());
+        let mut nonlinear = vec![false; n];
+        nonlinear[nm..].fill(true);
+        if model.is_kds() {
+            nonlinear[model.hydraulic_offset()..nm].fill(true);
+        }
+        let scale = default_atol(model, 1.0);
+        // A fixed, deterministic spread of signs and sizes (a linear congruential sequence).
+        let mut seed: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _probe in 0..4 {
+            let mut y = [0.0; BUF];
+            let mut x = self.x_eq;
+            for i in 0..nm {
+                y[i] = 0.5 * scale[i] * next();
+                x[i] += y[i];
+            }
+            let u: [f64; N_INPUTS] = std::array::from_fn(|k| {
+                if k < 4 {
+                    0.01 * next()
+                } else {
+                    3e3 * next()
+                }
+            });
+            if !sys.healthy(&x) {
+                continue;
+            }
+            let mut f = [0.0; BUF];
+            sys.rhs(&x[..n], &u, &[0.0; N_INPUTS], &mut f[..n]);
+            for r in 0..nm {
+                let (mut lin, mut size) = (0.0, f[r].abs());
+                for j in 0..nm {
+                    lin += self.a[(r, j)] * y[j];
+                    size += (self.a[(r, j)] * y[j]).abs();
+                }
+                for (k, uk) in u.iter().enumerate() {
+                    lin += self.b[(r, k)] * uk;
+                    size += (self.b[(r, k)] * uk).abs();
+                }
+                if (f[r] - lin).abs() > 1e-10 * size {
+                    nonlinear[r] = true;
+                }
+            }
+        }
+        (0..n).filter(|&r| nonlinear[r]).collect()
+    }
+}
+
+/// The dense output at `offset` inside a step of length h: ETDRK4's continuous extension
+/// (the weights φ_k(hA) become θ^{k−1} φ_k(θhA), θ = offset/h: order 3, the classical RK4
+/// interpolant where A = 0), the input again exact.
+struct DenseMatrices {
+    offset: f64,
+    e: ColMajor,
+    u: ColMajor,
+    rate: ColMajor,
+    w1: ColMajor,
+    w2: ColMajor,
+    w4: ColMajor,
+}
+
+impl DenseMatrices {
+    fn new(lin: &Linearization, h: f64, offset: f64) -> Result<Self> {
+        let (phi, _) = phi_functions(&lin.a, offset, 3)?;
+        let th = offset / h;
+        let w1 = &phi[1] - 3.0 * th * &phi[2] + 4.0 * th * th * &phi[3];
+        let w2 = 2.0 * th * &phi[2] - 4.0 * th * th * &phi[3];
+        let w4 = 4.0 * th * th * &phi[3] - th * &phi[2];
+        let rows = &lin.rows;
+        Ok(DenseMatrices {
+            offset,
+            e: ColMajor::all(&phi[0], 1.0),
+            u: ColMajor::all(&(&phi[1] * &lin.b), offset),
+            rate: ColMajor::all(&(&phi[2] * &lin.b), offset * offset),
+            w1: ColMajor::columns(&w1, rows, offset),
+            w2: ColMajor::columns(&w2, rows, offset),
+            w4: ColMajor::columns(&w4, rows, offset),
+        })
+    }
+}
+
+/// Find the entry of `cache` whose key is within 1e-9 of `key`, or add `make()` (dropping
+/// the oldest entry of a full cache).
+fn cached<T>(
+    cache: &mut Vec<T>,
+    key: f64,
+    key_of: impl Fn(&T) -> f64,
+    make: impl FnOnce() -> Result<T>,
+) -> Result<usize> {
+    if let Some(k) = cache
+        .iter()
+        .position(|m| (key_of(m) - key).abs() <= 1e-9 * key)
+    {
+        return Ok(k);
+    }
+    if cache.len() == CACHE {
+        cache.remove(0);
+    }
+    cache.push(make()?);
+    Ok(cache.len() - 1)
+}
+
+/// The ETDRK4 stepper: the system, its linearization, the matrices of each step length, and
+/// the last step (start, input, stages) for the dense output.
+struct Stepper<'s, S: System> {
+    sys: &'s S,
+    lin: Linearization,
+    cache: Vec<(StepMatrices, Vec<DenseMatrices>)>,
+    evals: usize,
+    /// The last step: its matrices, start deviation y₀, input u₀ and rate, and N at the
+    /// four stages.
+    key: usize,
+    y0: [f64; BUF],
+    u0: [f64; N_INPUTS],
+    rate: [f64; N_INPUTS],
+    stages: [[f64; BUF]; 4],
+}
+
+impl<'s, S: System> Stepper<'s, S> {
+    fn new(sys: &'s S, lin: Linearization) -> Self {
+        Stepper {
+            sys,
+            lin,
+            cache: Vec::new(),
+            evals: 0,
+            key: 0,
+            y0: [0.0; BUF],
+            u0: [0.0; N_INPUTS],
+            rate: [0.0; N_INPUTS],
+            stages: [[0.0; BUF]; 4],
+        }
+    }
+
+    /// N(y, u) on the nonlinear rows; `x` receives the absolute state x_eq + y.
+    #[inline(always)]
+    fn remainder(
+        &mut self,
+        y: &[f64; BUF],
+        u: &[f64; N_INPUTS],
+        x: &mut [f64; BUF],
+        stage: usize,
+    ) {
+        let (n, lin) = (self.lin.n, &self.lin);
+        for i in 0..n {
+            x[i] = lin.x_eq[i] + y[i];
+        }
+        let mut f = [0.0; BUF];
+        self.sys.rhs(&x[..n], u, &self.rate, &mut f[..n]);
+        self.evals += 1;
+        let out = &mut self.stages[stage];
+        for (k, &r) in lin.rows.iter().enumerate() {
+            let a_row = &lin.a_rows[k * n..(k + 1) * n];
+            let b_row = &lin.b_rows[k * N_INPUTS..(k + 1) * N_INPUTS];
+            let mut acc = f[r];
+            for j in 0..n {
+                acc -= a_row[j] * y[j];
+            }
+            for (bk, uk) in b_row.iter().zip(u) {
+                acc -= bk * uk;
+            }
+            out[k] = acc;
+        }
+    }
+
+    /// One ETDRK4 step of length h from y (deviation from equilibrium) with the input
+    /// u₀ + rate (t − t₀) on it; y becomes the new deviation, `x` the new absolute state.
+    fn step(
+        &mut self,
+        h: f64,
+        y: &mut [f64; BUF],
+        u0: &[f64; N_INPUTS],
+        rate: &[f64; N_INPUTS],
+        x: &mut [f64; BUF],
+    ) -> Result<()> {
+        let lin = &self.lin;
+        self.key = cached(
+            &mut self.cache,
+            h,
+            |m| m.0.h,
+            || Ok((StepMatrices::new(lin, h)?, Vec::new())),
+        )?;
+        let (n, r) = (self.lin.n, self.lin.rows.len());
+        let h = self.cache[self.key].0.h;
+        self.y0 = *y;
+        self.u0 = *u0;
+        self.rate = *rate;
+        let um: [f64; N_INPUTS] = std::array::from_fn(|k| u0[k] + 0.5 * h * rate[k]);
+        let u1: [f64; N_INPUTS] = std::array::from_fn(|k| u0[k] + h * rate[k]);
+        self.remainder(y, u0, x, 0);
+        // e^{hA/2} y plus the exact input over the first half: shared by stages a and b.
+        let m = &self.cache[self.key].0;
+        let mut base = [0.0; BUF];
+        m.e_half.mul_add(&y[..], &mut base);
+        m.half_u.mul_add(u0, &mut base);
+        m.half_rate.mul_add(rate, &mut base);
+        let mut a = base;
+        m.q1.mul_add(&self.stages[0], &mut a);
+        self.remainder(&a, &um, x, 1);
+        let m = &self.cache[self.key].0;
+        let mut b = base;
+        m.q1.mul_add(&self.stages[1], &mut b);
+        self.remainder(&b, &um, x, 2);
+        let m = &self.cache[self.key].0;
+        let [na, _, nc, _] = &self.stages;
+        let mut c = [0.0; BUF];
+        m.e_half.mul_add(&a[..], &mut c);
+        m.half_u.mul_add(&um, &mut c);
+        m.half_rate.mul_add(rate, &mut c);
+        let mut mix = [0.0; BUF];
+        for k in 0..r {
+            mix[k] = 2.0 * nc[k] - na[k];
+        }
+        m.q1.mul_add(&mix, &mut c);
+        self.remainder(&c, &u1, x, 3);
+        let m = &self.cache[self.key].0;
+        let [na, nb, nc, nd] = &self.stages;
+        let mut next = [0.0; BUF];
+        m.e_full.mul_add(&y[..], &mut next);
+        m.full_u.mul_add(u0, &mut next);
+        m.full_rate.mul_add(rate, &mut next);
+        m.f1.mul_add(na, &mut next);
+        for k in 0..r {
+            mix[k] = nb[k] + nc[k];
+        }
+        m.f2.mul_add(&mix, &mut next);
+        m.f3.mul_add(nd, &mut next);
+        y[..n].copy_from_slice(&next[..n]);
+        for i in 0..n {
+            x[i] = self.lin.x_eq[i] + y[i];
+        }
+        Ok(())
+    }
+
+    /// The absolute state `offset` after the start of the last step (dense output).
+    fn dense(&mut self, offset: f64) -> Result<[f64; BUF]> {
+        let (lin, key) = (&self.lin, self.key);
+        let (step, dense) = &mut self.cache[key];
+        let h = step.h;
+        let k = cached(dense, offset, |d| d.offset, || {
+            DenseMatrices::new(lin, h, offset)
+        })?;
+        let d = &dense[k];
+        let [na, nb, nc, nd] = &self.stages;
+        let mut y = [0.0; BUF];
+        d.e.mul_add(&self.y0[..], &mut y);
+        d.u.mul_add(&self.u0, &mut y);
+        d.rate.mul_add(&self.rate, &mut y);
+        d.w1.mul_add(na, &mut y);
+        let mut mix = [0.0; BUF];
+        for k in 0..lin.rows.len() {
+            mix[k] = nb[k] + nc[k];
+        }
+        d.w2.mul_add(&mix, &mut y);
+        d.w4.mul_add(nd, &mut y);
+        let mut x = [0.0; BUF];
+        for i in 0..lin.n {
+            x[i] = lin.x_eq[i] + y[i];
+        }
+        Ok(x)
+    }
+}
+
+/// The end of the step from `t`: `t + h`, or earlier at the next input sample or t_end.
+/// Stops within `tol` of each other are one (the later), so rounding of the sample grids
+/// never leaves a step of a few ulps.
+fn step_end(t: f64, h: f64, input: &InputSignal, t_end: f64, tol: f64) -> f64 {
+    let mut stops = [t + h, t_end, f64::INFINITY];
+    if let Some(b) = input.next_sample_after(t + tol) {
+        stops[2] = b;
+    }
+    let first = stops.iter().copied().fold(f64::INFINITY, f64::min);
+    stops
+        .iter()
+        .copied()
+        .filter(|&s| s <= first + tol)
+        .fold(first, f64::max)
+        .min(t_end)
+}
+
+/// ETDRK4 from t = 0 to `span.t_end` with steps of at most `h`; `x` holds the initial state
+/// (and zeroed work quadratures). Samples every `span.sample_dt` (dense output inside a step).
+pub(crate) fn exponential_run<S: System>(
+    sys: &S,
+    model: &Model,
+    input: &InputSignal,
+    x: &mut [f64; BUF],
+    span: &Span,
+    h: f64,
+) -> Result<Trajectory> {
+    let t_end = span.t_end;
+    let times = sample_times(t_end, span.sample_dt);
+    let mut rec = Recorder::new(
+        sys.n_model(),
+        times.len(),
+        sys.n() > sys.n_model(),
+        span.precharge,
+    );
+    let mut cursor = input.cursor();
+    let mut out_cursor = input.cursor();
+    rec.record(sys, 0.0, &x[..], &mut out_cursor);
+    let lin = Linearization::new(sys, model);
+    let n = lin.n;
+    let mut y = [0.0; BUF];
+    for i in 0..n {
+        y[i] = x[i] - lin.x_eq[i];
+    }
+    let mut st = Stepper::new(sys, lin);
+    let mut stats = Stats {
+        dt_min: f64::INFINITY,
+        ..Stats::default()
+    };
+    let tol = 1e-9 * h;
+    let (mut t, mut next_sample) = (0.0, 1);
+    while t < t_end {
+        if stats.steps % crate::interrupt::CHECK_EVERY == 0 {
+            crate::interrupt::check()?;
+        }
+        if stats.steps >= span.max_steps {
+            let why = format!(
+                "max_steps = {} steps reached before t_end = {t_end} s",
+                span.max_steps
+            );
+            return Err(integration_error(t, h, why));
+        }
+        let t1 = step_end(t, h, input, t_end, tol);
+        let len = t1 - t;
+        // No input sample lies inside (t, t1): the segment holding t is linear up to t1.
+        cursor.seek(t);
+        let (u0, rate) = (cursor.value(t), cursor.rate());
+        st.step(len, &mut y, &u0, &rate, x)?;
+        if !sys.healthy(&x[..]) {
+            return Err(integration_error(t1, len, sys.diagnose(&x[..])));
+        }
+        stats.steps += 1;
+        stats.dt_min = stats.dt_min.min(len);
+        stats.dt_max = stats.dt_max.max(len);
+        // The samples inside the step from the dense output, the one at its end as it is.
+        while let Some(&ts) = times.get(next_sample).filter(|&&ts| ts <= t1 + tol) {
+            if (t1 - ts).abs() <= tol {
+                rec.record(sys, ts, &x[..], &mut out_cursor);
+            } else {
+                let xs = st.dense(ts - t)?;
+                rec.record(sys, ts, &xs[..], &mut out_cursor);
+            }
+            next_sample += 1;
+        }
+        t = t1;
+        rec.watch(sys, t, &x[..]);
+    }
+    stats.rhs_evaluations = st.evals + rec.traj.stats.rhs_evaluations;
+    rec.traj.stats = stats;
+    Ok(rec.traj)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::system::Nonlinear;
+    use super::super::{simulate, Dynamics, Method, SimOptions};
+    use super::*;
+    use crate::params::{Params, Suspension};
+
+    fn vkds() -> Model {
+        Model::new(Suspension::Kds, Params::paper()).unwrap()
+    }
+
+    /// A roll-moment swing and a left-wheel road bump sampled every `dt` over `t_end`.
+    fn excitation(t_end: f64, dt: f64) -> InputSignal {
+        let n = (t_end / dt).round() as usize + 1;
+        let mut v = vec![0.0; n * N_INPUTS];
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let s = (std::f64::consts::PI * t / t_end).sin();
+            v[k * N_INPUTS] = 0.01 * s * s;
+            v[k * N_INPUTS + 4] = 3e3 * s;
+        }
+        InputSignal::uniform(0.0, dt, v).unwrap()
+    }
+
+    fn run(model: &Model, input: &InputSignal, method: Method, dt: f64, t_end: f64) -> Trajectory {
+        let mut o = SimOptions::new(method, Dynamics::Nonlinear, t_end, 1e-2);
+        o.dt = Some(dt);
+        simulate(model, input, &o).unwrap()
+    }
+
+    /// Largest difference of state `i` over the common samples, relative to its range.
+    fn error(a: &Trajectory, b: &Trajectory, i: usize) -> f64 {
+        let n = a.n_states;
+        let scale = (0..b.t.len())
+            .map(|k| b.states[k * n + i].abs())
+            .fold(0.0, f64::max);
+        (0..a.t.len())
+            .map(|k| (a.states[k * n + i] - b.states[k * n + i]).abs())
+            .fold(0.0, f64::max)
+            / scale
+    }
+
+    #[test]
+    fn agrees_with_fine_rk4_on_the_roll_at_mechanical_steps() {
+        // Roll: RK4 at 2.5e-5 s is good to ~1e-13 there. (Not on the pressures: it gets their
+        // nearly undamped 1.7 kHz component out of phase, ~1e-5 rad a step.) Between ωh ≈ 50
+        // and ≈ 5 for that mode the explicit stages leave an error of ~1e-8 that halving h
+        // does not shrink (the stiff part of N); below, it converges again.
+        let m = vkds();
+        let input = excitation(1.0, 0.1);
+        let rk4 = run(&m, &input, Method::Rk4, 2.5e-5, 1.0);
+        for (h, tolerance) in [(2e-2, 1e-5), (1e-2, 1e-6), (5e-3, 1e-7), (2.5e-3, 1e-7)] {
+            let e = run(&m, &input, Method::Exponential, h, 1.0);
+            let err = error(&e, &rk4, 2);
+            assert!(err < tolerance, "h = {h}: roll error {err:e}");
+        }
+    }
+
+    #[test]
+    fn the_linear_conventional_vehicle_is_integrated_exactly_with_any_step() {
+        // The VCS equations are linear: N = 0 and ETDRK4 is the exact solution for the
+        // piecewise-linear input, as the exact discretization of the linear model is.
+        let m = Model::new(Suspension::Conventional, Params::paper()).unwrap();
+        let input = excitation(1.0, 0.05);
+        let e = run(&m, &input, Method::Exponential, 0.05, 1.0);
+        let mut o = SimOptions::new(Method::Exact, Dynamics::Linear, 1.0, 1e-2);
+        o.dt = Some(1e-2);
+        let exact = simulate(&m, &input, &o).unwrap();
+        for i in [0, 2, 3] {
+            let err = error(&e, &exact, i);
+            assert!(err < 1e-10, "state {i}: {err:e}");
+        }
+    }
+
+    #[test]
+    fn a_pulse_inside_one_long_step_is_not_stepped_over() {
+        // From rest, a 20 ms roll-moment pulse at 0.5 s, inside a step asked to be 1 s long
+        // (from rest N = 0 and a step-size control would see no error to stop it).
+        let times = vec![0.0, 0.5, 0.51, 0.52, 1.0];
+        let mut v = vec![0.0; times.len() * N_INPUTS];
+        v[2 * N_INPUTS + 4] = 5e3;
+        let input = InputSignal::new(times, v).unwrap();
+        let m = vkds();
+        let reference = run(&m, &input, Method::Rk4, 1e-5, 1.0);
+        let last = |t: &Trajectory| t.states[(t.t.len() - 1) * t.n_states + 2];
+        let want = last(&reference);
+        assert!(want.abs() > 1e-3, "the pulse rolls the body: {want:e}");
+        for (dt, steps, tolerance) in [(1.0, 4, 0.05), (0.1, 12, 1e-3)] {
+            let mut o = SimOptions::new(Method::Exponential, Dynamics::Nonlinear, 1.0, 0.25);
+            o.dt = Some(dt);
+            let e = simulate(&m, &input, &o).unwrap();
+            // Every input sample ends a step: 0 → 0.5 → 0.51 → 0.52 → 1 (and the 0.1 grid).
+            assert_eq!(e.stats.steps, steps, "{:?}", e.stats);
+            let err = (last(&e) - want).abs() / want.abs();
+            println!("{dt} {err:e}");
+            assert!(err < tolerance, "dt {dt}: {:e} vs {want:e}", last(&e));
+        }
+    }
+
+    #[test]
+    fn the_remainder_lives_in_the_hydraulic_rows_only() {
+        let m = vkds();
+        let sys = Nonlinear::new(&m, false);
+        let lin = Linearization::new(&sys, &m);
+        let h = m.hydraulic_offset();
+        assert!(lin.rows.iter().all(|&r| r >= h), "{:?}", lin.rows);
+        let conventional = Model::new(Suspension::Conventional, Params::paper()).unwrap();
+        let sys = Nonlinear::new(&conventional, false);
+        assert!(Linearization::new(&sys, &conventional).rows.is_empty());
+    }
+
+    #[test]
+    fn linear_dynamics_are_refused_with_the_method_to_use() {
+        let o = SimOptions::new(Method::Exponential, Dynamics::Linear, 1.0, 1e-3);
+        let err = o.validate().unwrap_err().to_string();
+        assert!(err.contains("method='exact'"), "{err}");
+    }
+
+    #[test]
+    fn warns_below_precharge_and_closes_the_energy_balance() {
+        let mut p = Params::paper();
+        p.P_0 = p.P_p;
+        let m = Model::new(Suspension::Kds, p).unwrap();
+        let input = excitation(0.5, 0.05);
+        let mut o = SimOptions::new(Method::Exponential, Dynamics::Nonlinear, 0.5, 1e-3);
+        o.dt = Some(1e-3);
+        o.track_energy = true;
+        let t = simulate(&m, &input, &o).unwrap();
+        assert!(
+            t.warnings.iter().any(|w| w.message.contains("precharge")),
+            "{:?}",
+            t.warnings
+        );
+        let e = t.energy.unwrap();
+        let last = e.stored.len() - 1;
+        let residual = e.stored[last] - e.stored[0] - e.work_input[last]
+            + e.work_dissipated[last]
+            + e.work_compressibility[last];
+        let scale = e.work_input.iter().map(|w| w.abs()).fold(0.0, f64::max);
+        assert!(residual.abs() < 1e-6 * scale, "{residual:e} J of {scale:e} J");
+    }
+
+    #[test]
+    fn max_steps_bounds_the_run() {
+        let m = vkds();
+        let input = excitation(1.0, 0.1);
+        let mut o = SimOptions::new(Method::Exponential, Dynamics::Nonlinear, 1.0, 1e-2);
+        o.max_steps = 10;
+        let err = simulate(&m, &input, &o).unwrap_err().to_string();
+        assert!(err.contains("max_steps = 10"), "{err}");
+    }
+}
