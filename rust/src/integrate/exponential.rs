@@ -34,9 +34,11 @@ use nalgebra::DMatrix;
 /// the paper's fishhook (see `benches/bench_integrators.py`).
 pub const DEFAULT_EXPONENTIAL_DT: f64 = 5e-3;
 
-/// Distinct step lengths whose φ-functions are kept (a run with regular inputs needs two or
-/// three; an irregular series would otherwise grow the cache without bound).
+/// Distinct step lengths whose φ-functions are kept, and sample offsets per step length (a
+/// run with regular inputs needs two or three lengths and dt / sample_dt offsets; an
+/// irregular series would otherwise grow the cache without bound).
 const CACHE: usize = 16;
+const DENSE_CACHE: usize = 256;
 
 /// A column-major `rows × cols` matrix, for `out += M v` as axpy loops that vectorize.
 #[derive(Clone)]
@@ -61,13 +63,37 @@ impl ColMajor {
         Self::columns(m, &cols, scale)
     }
 
-    /// out[..rows] += M v.
+    /// out[..rows] += M v (v has one entry per column).
     #[inline(always)]
     fn mul_add(&self, v: &[f64], out: &mut [f64]) {
-        let out = &mut out[..self.rows];
-        for (col, &vj) in self.data.chunks_exact(self.rows).zip(v) {
-            for (o, &m) in out.iter_mut().zip(col) {
-                *o += m * vj;
+        let rows = self.rows;
+        if rows == 0 {
+            return;
+        }
+        let cols = self.data.len() / rows;
+        let out = &mut out[..rows];
+        let v = &v[..cols];
+        // Four columns a pass (one load and store of `out` per four products); slices of
+        // exactly `rows`, so the loops have no bounds checks and vectorize.
+        let mut j = 0;
+        while j + 4 <= cols {
+            let c = &self.data[j * rows..][..4 * rows];
+            let (c0, c1, c2, c3) = (
+                &c[..rows],
+                &c[rows..2 * rows],
+                &c[2 * rows..3 * rows],
+                &c[3 * rows..],
+            );
+            let (v0, v1, v2, v3) = (v[j], v[j + 1], v[j + 2], v[j + 3]);
+            for i in 0..rows {
+                out[i] += c0[i] * v0 + c1[i] * v1 + c2[i] * v2 + c3[i] * v3;
+            }
+            j += 4;
+        }
+        for (j, &vj) in v.iter().enumerate().skip(j) {
+            let col = &self.data[j * rows..][..rows];
+            for i in 0..rows {
+                out[i] += col[i] * vj;
             }
         }
     }
@@ -125,9 +151,9 @@ struct Linearization {
     x_eq: [f64; BUF],
     /// Rows where N(y, u) is not identically zero.
     rows: Vec<usize>,
-    /// A and B on those rows, row-major.
-    a_rows: Vec<f64>,
-    b_rows: Vec<f64>,
+    /// −A and −B on those rows (the linear part N subtracts).
+    minus_a_rows: ColMajor,
+    minus_b_rows: ColMajor,
 }
 
 impl Linearization {
@@ -145,8 +171,14 @@ impl Linearization {
             b,
             x_eq,
             rows: Vec::new(),
-            a_rows: Vec::new(),
-            b_rows: Vec::new(),
+            minus_a_rows: ColMajor {
+                rows: 0,
+                data: Vec::new(),
+            },
+            minus_b_rows: ColMajor {
+                rows: 0,
+                data: Vec::new(),
+            },
         };
         let rows = lin.nonlinear_rows(sys, model);
         lin.set_rows(rows);
@@ -154,17 +186,12 @@ impl Linearization {
     }
 
     fn set_rows(&mut self, rows: Vec<usize>) {
-        let n = self.n;
-        self.a_rows = rows
-            .iter()
-            .flat_map(|&r| (0..n).map(move |j| (r, j)))
-            .map(|(r, j)| self.a[(r, j)])
-            .collect();
-        self.b_rows = rows
-            .iter()
-            .flat_map(|&r| (0..N_INPUTS).map(move |k| (r, k)))
-            .map(|(r, k)| self.b[(r, k)])
-            .collect();
+        let on_rows = |m: &DMatrix<f64>| {
+            let picked = DMatrix::from_fn(rows.len(), m.ncols(), |k, j| m[(rows[k], j)]);
+            ColMajor::all(&picked, -1.0)
+        };
+        self.minus_a_rows = on_rows(&self.a);
+        self.minus_b_rows = on_rows(&self.b);
         self.rows = rows;
     }
 
@@ -262,6 +289,7 @@ impl DenseMatrices {
 /// the oldest entry of a full cache).
 fn cached<T>(
     cache: &mut Vec<T>,
+    limit: usize,
     key: f64,
     key_of: impl Fn(&T) -> f64,
     make: impl FnOnce() -> Result<T>,
@@ -272,7 +300,7 @@ fn cached<T>(
     {
         return Ok(k);
     }
-    if cache.len() == CACHE {
+    if cache.len() == limit {
         cache.remove(0);
     }
     cache.push(make()?);
@@ -328,17 +356,10 @@ impl<'s, S: System> Stepper<'s, S> {
         self.evals += 1;
         let out = &mut self.stages[stage];
         for (k, &r) in lin.rows.iter().enumerate() {
-            let a_row = &lin.a_rows[k * n..(k + 1) * n];
-            let b_row = &lin.b_rows[k * N_INPUTS..(k + 1) * N_INPUTS];
-            let mut acc = f[r];
-            for j in 0..n {
-                acc -= a_row[j] * y[j];
-            }
-            for (bk, uk) in b_row.iter().zip(u) {
-                acc -= bk * uk;
-            }
-            out[k] = acc;
+            out[k] = f[r];
         }
+        lin.minus_a_rows.mul_add(&y[..n], out);
+        lin.minus_b_rows.mul_add(u, out);
     }
 
     /// One ETDRK4 step of length h from y (deviation from equilibrium) with the input
@@ -354,6 +375,7 @@ impl<'s, S: System> Stepper<'s, S> {
         let lin = &self.lin;
         self.key = cached(
             &mut self.cache,
+            CACHE,
             h,
             |m| m.0.h,
             || Ok((StepMatrices::new(lin, h)?, Vec::new())),
@@ -415,7 +437,7 @@ impl<'s, S: System> Stepper<'s, S> {
         let (lin, key) = (&self.lin, self.key);
         let (step, dense) = &mut self.cache[key];
         let h = step.h;
-        let k = cached(dense, offset, |d| d.offset, || {
+        let k = cached(dense, DENSE_CACHE, offset, |d| d.offset, || {
             DenseMatrices::new(lin, h, offset)
         })?;
         let d = &dense[k];
