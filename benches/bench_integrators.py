@@ -183,7 +183,9 @@ def main() -> None:
             f"{case.name}: reference {case.reference:.15g} (Richardson RK4 {REFERENCE_DT}; "
             f"finest RK4 within {case.reference_spread:.1e})"
         )
-        for dt in (2e-4, 1e-4):
+        # 2e-4 s: the coarsest step under the stability limit (2.66e-4 s) on the 1 ms grid.
+        # 5e-5 s is the coarse run of the reference itself: its error is an estimate.
+        for dt in (2e-4, 1e-4, 5e-5):
             table.add_kds(case, "rk4", f"dt={dt:g}", dt=dt)
         for rtol in (1e-4, 1e-6, 1e-8):
             table.add_kds(case, "adaptive", f"rtol={rtol:g}", rtol=rtol)

@@ -28,6 +28,11 @@ CASES: dict[str, tuple[str, str, str]] = {
         "v.simulate(scenarios.fishhook(), t_end=2000.0, sample_dt=0.1, method='adaptive')",
         "v.simulate(scenarios.fishhook(), t_end=0.2, method='adaptive')",
     ),
+    "simulate_exponential": (
+        "",
+        "v.simulate(scenarios.fishhook(), t_end=20000.0, sample_dt=1.0, method='exponential')",
+        "v.simulate(scenarios.fishhook(), t_end=0.2, method='exponential')",
+    ),
     "simulate_batch": (
         "from kds.simulation import simulate_batch",
         "simulate_batch([(v, scenarios.fishhook())] * 2, t_end=2000.0, sample_dt=0.1, threads=2)",

@@ -390,7 +390,9 @@ def test_options_are_checked_by_the_core_naming_the_option():
 
 def test_constants_come_from_the_core(vkds, vcs):
     core = kds._core
-    assert kds.simulation.METHODS == tuple(core.METHODS) == ("rk4", "adaptive", "exact")
+    assert (
+        kds.simulation.METHODS == tuple(core.METHODS) == ("rk4", "adaptive", "exact", "exponential")
+    )
     assert kds.simulation.DYNAMICS == tuple(core.DYNAMICS)
     assert kds.simulation.SAMPLE_DT == core.DEFAULT_SAMPLE_DT
     assert scenarios.G == core.GRAVITY

@@ -211,6 +211,9 @@ impl Discretized {
 
 // ---- φ-functions (exponential integrators) ---------------------------------------------------
 
+/// [φ_0(X), φ_1(X), …, φ_p(X)].
+pub type PhiSet = Vec<DMatrix<f64>>;
+
 /// e^X and the φ-functions φ_k(X) = Σ_j X^j / (j + k)! (φ_0 = e^X) that exponential integrators
 /// weight their stages with: [φ_0(hA), …, φ_p(hA)] and the same at h/2, as (full, half).
 ///
@@ -221,11 +224,7 @@ impl Discretized {
 /// cancellation, unlike X⁻¹(φ_{k−1} − I/(k−1)!), which loses everything on a slow mode), then
 /// s doublings φ_k(2Y) = 2^{−k} [e^Y φ_k(Y) + Σ_{j=1..k} φ_j(Y)/(k−j)!]. At least one doubling is
 /// done, so the h/2 set is the one before the last.
-pub fn phi_functions(
-    a: &DMatrix<f64>,
-    h: f64,
-    p: usize,
-) -> Result<(Vec<DMatrix<f64>>, Vec<DMatrix<f64>>)> {
+pub fn phi_functions(a: &DMatrix<f64>, h: f64, p: usize) -> Result<(PhiSet, PhiSet)> {
     let n = a.nrows();
     if !(h.is_finite() && h > 0.0) {
         return Err(KdsError::invalid_input(
@@ -271,8 +270,8 @@ pub fn phi_functions(
         phi[0] = e * e;
         for k in 1..=p {
             let mut acc = e * &half[k];
-            for j in 1..=k {
-                acc += &half[j] / fact(k - j);
+            for (j, phi_j) in half.iter().enumerate().take(k + 1).skip(1) {
+                acc += phi_j / fact(k - j);
             }
             phi[k] = acc / 2f64.powi(k as i32);
         }
@@ -379,7 +378,10 @@ mod tests {
                 let want = e.view((0, 3 * k), (3, 3));
                 let scale = want.iter().map(|v| v.abs()).fold(0.0, f64::max);
                 let diff = (m - want).iter().map(|v| v.abs()).fold(0.0, f64::max);
-                assert!(diff < 1e-11 * scale, "phi_{k} at {step}: {diff:e} of {scale:e}");
+                assert!(
+                    diff < 1e-11 * scale,
+                    "phi_{k} at {step}: {diff:e} of {scale:e}"
+                );
             }
         }
     }

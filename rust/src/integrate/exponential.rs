@@ -221,13 +221,8 @@ impl Linearization {
                 y[i] = 0.5 * scale[i] * next();
                 x[i] += y[i];
             }
-            let u: [f64; N_INPUTS] = std::array::from_fn(|k| {
-                if k < 4 {
-                    0.01 * next()
-                } else {
-                    3e3 * next()
-                }
-            });
+            let u: [f64; N_INPUTS] =
+                std::array::from_fn(|k| if k < 4 { 0.01 * next() } else { 3e3 * next() });
             if !sys.healthy(&x) {
                 continue;
             }
@@ -235,9 +230,9 @@ impl Linearization {
             sys.rhs(&x[..n], &u, &[0.0; N_INPUTS], &mut f[..n]);
             for r in 0..nm {
                 let (mut lin, mut size) = (0.0, f[r].abs());
-                for j in 0..nm {
-                    lin += self.a[(r, j)] * y[j];
-                    size += (self.a[(r, j)] * y[j]).abs();
+                for (j, yj) in y[..nm].iter().enumerate() {
+                    lin += self.a[(r, j)] * yj;
+                    size += (self.a[(r, j)] * yj).abs();
                 }
                 for (k, uk) in u.iter().enumerate() {
                     lin += self.b[(r, k)] * uk;
@@ -340,13 +335,7 @@ impl<'s, S: System> Stepper<'s, S> {
 
     /// N(y, u) on the nonlinear rows; `x` receives the absolute state x_eq + y.
     #[inline(always)]
-    fn remainder(
-        &mut self,
-        y: &[f64; BUF],
-        u: &[f64; N_INPUTS],
-        x: &mut [f64; BUF],
-        stage: usize,
-    ) {
+    fn remainder(&mut self, y: &[f64; BUF], u: &[f64; N_INPUTS], x: &mut [f64; BUF], stage: usize) {
         let (n, lin) = (self.lin.n, &self.lin);
         for i in 0..n {
             x[i] = lin.x_eq[i] + y[i];
@@ -437,9 +426,13 @@ impl<'s, S: System> Stepper<'s, S> {
         let (lin, key) = (&self.lin, self.key);
         let (step, dense) = &mut self.cache[key];
         let h = step.h;
-        let k = cached(dense, DENSE_CACHE, offset, |d| d.offset, || {
-            DenseMatrices::new(lin, h, offset)
-        })?;
+        let k = cached(
+            dense,
+            DENSE_CACHE,
+            offset,
+            |d| d.offset,
+            || DenseMatrices::new(lin, h, offset),
+        )?;
         let d = &dense[k];
         let [na, nb, nc, nd] = &self.stages;
         let mut y = [0.0; BUF];
@@ -692,7 +685,10 @@ mod tests {
             + e.work_dissipated[last]
             + e.work_compressibility[last];
         let scale = e.work_input.iter().map(|w| w.abs()).fold(0.0, f64::max);
-        assert!(residual.abs() < 1e-6 * scale, "{residual:e} J of {scale:e} J");
+        assert!(
+            residual.abs() < 1e-6 * scale,
+            "{residual:e} J of {scale:e} J"
+        );
     }
 
     #[test]

@@ -29,8 +29,8 @@ use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use dopri::{dopri_run, Control};
 use exact::exact_run;
-pub use exponential::DEFAULT_EXPONENTIAL_DT;
 use exponential::exponential_run;
+pub use exponential::DEFAULT_EXPONENTIAL_DT;
 use rk4::rk4_run;
 use system::{Linear, Nonlinear, System, BUF};
 

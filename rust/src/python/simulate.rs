@@ -7,8 +7,7 @@ use crate::error::KdsError;
 use crate::integrate::{
     default_dt, rk4_stability_limit, simulate, simulate_many, Dynamics, EnergyTrack, Method,
     SimOptions, SimWarning, StabilityLimit, Stats, Trajectory, DEFAULT_EXPONENTIAL_DT,
-    DEFAULT_MAX_STEPS, DEFAULT_RTOL,
-    DEFAULT_SAMPLE_DT, RK4_STEPS,
+    DEFAULT_MAX_STEPS, DEFAULT_RTOL, DEFAULT_SAMPLE_DT, RK4_STEPS,
 };
 use crate::model::{channel_names as names_of, Model, GRAVITY, N_INPUTS};
 use crate::params::Suspension;
