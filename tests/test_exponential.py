@@ -56,6 +56,16 @@ def test_no_step_crosses_an_input_sample() -> None:
         assert error < tolerance * response, (dt, error, response)
 
 
+def test_a_finely_sampled_input_is_not_refused_for_a_long_step() -> None:
+    """RK4 refuses an input sampled over 100 times finer than its step (it would read only
+    every 100th sample); the exponential method ends a step at each sample, so it uses them."""
+    v = kds.Vehicle.paper()
+    slalom = scenarios.slalom(duration=2.0)  # sampled every 1 ms
+    r = v.simulate(slalom, method="exponential", dt=0.5, sample_dt=0.01)
+    assert r.stats["steps"] == 2000
+    assert r.stats["dt_max"] <= 1e-3 * (1 + 1e-9)
+
+
 def test_dense_output_matches_the_steps_it_interpolates() -> None:
     """Samples inside a step (dense output, order 3) against the same run sampled at step
     ends only: equal where they coincide, and close to a fine run in between."""

@@ -291,6 +291,12 @@ def _resolve(
     return end, step, sample
 
 
+def _reads_inputs_at(method: str, step: float | None) -> float | None:
+    """The step at which ``method`` reads the input (for the check that a series is not
+    sampled needlessly finer), or None: the exponential method ends a step at every sample."""
+    return None if method == "exponential" else step
+
+
 def _atol(atol: float | npt.ArrayLike | None) -> list[float] | None:
     if atol is None:
         return None
@@ -407,7 +413,7 @@ def simulate(
         method, dynamics, end, step, sample, rtol, atol, max_steps, energy, x0, max_step
     )
     _reserve_trajectories("trajectory samples", [(vehicle, end)], options)
-    times, values = scenario.inputs(vehicle, end, dt=step)
+    times, values = scenario.inputs(vehicle, end, dt=_reads_inputs_at(method, step))
     trajectory = _core.simulate_one(vehicle.core, times, values, options)
     return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory))
 
@@ -464,7 +470,7 @@ def simulate_batch(
     _reserve_trajectories("batch trajectories", zip([v for v, _ in pairs], ends), options)
     jobs = []
     for (vehicle, scenario), (end, _, _) in zip(pairs, resolved):
-        times, values = scenario.inputs(vehicle, end, dt=step)
+        times, values = scenario.inputs(vehicle, end, dt=_reads_inputs_at(method, step))
         jobs.append((vehicle.core, times, values, end))
     runs = _core.simulate_batch(jobs, options, threads=n_threads)
     results = []

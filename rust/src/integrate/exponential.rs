@@ -534,6 +534,9 @@ pub(crate) fn exponential_run<S: System>(
                 rec.record(sys, ts, &x[..], &mut out_cursor);
             } else {
                 let xs = st.dense(ts - t)?;
+                if !sys.healthy(&xs[..]) {
+                    return Err(integration_error(ts, len, sys.diagnose(&xs[..])));
+                }
                 rec.record(sys, ts, &xs[..], &mut out_cursor);
             }
             next_sample += 1;
