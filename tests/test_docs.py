@@ -18,6 +18,7 @@ import contextlib
 import doctest
 import importlib
 import io
+import shutil
 import pkgutil
 import re
 import shlex
@@ -92,6 +93,9 @@ def _run_console(block: str, where: str) -> None:
 
 @pytest.mark.parametrize("page", PAGES)
 def test_page_examples_run(page, tmp_path, monkeypatch):
+    # The outputs of long documented runs that a page reads back (docs/data) are in its cwd.
+    if (DOCS / "data").is_dir():
+        shutil.copytree(DOCS / "data", tmp_path, dirs_exist_ok=True)
     monkeypatch.chdir(tmp_path)
     source = (DOCS / page).read_text(encoding="utf-8")
     namespace: dict[str, object] = {"__name__": f"docs/{page}"}

@@ -13,6 +13,7 @@
 
 mod dopri;
 mod exact;
+mod exponential;
 mod lockstep;
 mod recorder;
 mod rk4;
@@ -29,6 +30,8 @@ use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use dopri::{dopri_run, Control};
 use exact::exact_run;
+use exponential::exponential_run;
+pub use exponential::DEFAULT_EXPONENTIAL_DT;
 use lockstep::{rk4_lockstep, Lane, LANES};
 use rk4::rk4_run;
 use system::{Linear, Nonlinear, System, BUF};
@@ -42,20 +45,24 @@ pub enum Method {
     Adaptive,
     /// Exact discretization of the linear model (first-order hold of the input).
     Exact,
+    /// ETDRK4 on the linearization about equilibrium (nonlinear model): the stiff linear part
+    /// exactly, the nonlinear remainder by the Runge–Kutta stages; steps of at most `dt`.
+    Exponential,
 }
 
 impl Method {
     /// The names [`Method::parse`] accepts (the canonical ones; "dopri5" is an alias).
-    pub const NAMES: [&'static str; 3] = ["rk4", "adaptive", "exact"];
+    pub const NAMES: [&'static str; 4] = ["rk4", "adaptive", "exact", "exponential"];
 
     pub fn parse(name: &str) -> Result<Self> {
         match name {
             "rk4" => Ok(Method::Rk4),
             "adaptive" | "dopri5" => Ok(Method::Adaptive),
             "exact" => Ok(Method::Exact),
+            "exponential" | "etdrk4" => Ok(Method::Exponential),
             other => Err(KdsError::invalid_input(
                 "method",
-                format!("must be 'rk4', 'adaptive' or 'exact', got '{other}'"),
+                format!("must be 'rk4', 'adaptive', 'exact' or 'exponential', got '{other}'"),
             )),
         }
     }
@@ -65,6 +72,7 @@ impl Method {
             Method::Rk4 => "rk4",
             Method::Adaptive => "adaptive",
             Method::Exact => "exact",
+            Method::Exponential => "exponential",
         }
     }
 }
@@ -182,6 +190,13 @@ impl SimOptions {
                 "method",
                 "'exact' discretizes the linear model only: pass dynamics='linear', or use \
                  method='rk4' or 'adaptive' for the nonlinear model",
+            ));
+        }
+        if self.method == Method::Exponential && self.dynamics == Dynamics::Linear {
+            return Err(KdsError::invalid_input(
+                "method",
+                "'exponential' integrates the nonlinear model about its linearization; the \
+                 linear model itself is solved exactly by method='exact'",
             ));
         }
         if self.track_energy && self.dynamics == Dynamics::Linear {
@@ -444,6 +459,10 @@ fn march<S: System>(
 ) -> Result<Trajectory> {
     let mut x = [0.0; BUF];
     x[..x0.len()].copy_from_slice(x0);
+    if opts.method == Method::Exponential {
+        let h = opts.dt.unwrap_or(DEFAULT_EXPONENTIAL_DT);
+        return exponential_run(sys, model, input, &mut x, span, h);
+    }
     if opts.method == Method::Rk4 {
         let (dt, limit) = checked_rk4_step(model, opts)?;
         let mut traj = rk4_run(sys, input, &mut x, span, dt)?;
