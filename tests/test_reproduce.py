@@ -158,11 +158,17 @@ def test_the_page_shows_summaries_not_raw_dumps(report_dir):
     psd = (report_dir / "tables" / "road_psd_90kmh.csv").read_text().splitlines()
     assert len(psd) > 100
     assert psd[50].split(",")[1][:8] not in text
-    # Every table in the page is a short summary (the long ones are CSV only).
-    for table in re.findall(r"<table>.*?</table>", text, flags=re.S):
-        assert table.count("<tr") <= 30, table[:300]
+    # Every table in the page but the parameters (one row each) is a short summary: the long
+    # ones are CSV only.
+    tables = re.findall(r"<table>.*?</table>", text, flags=re.S)
+    header = "<table><tr><th>parameter</th><th>VCS</th><th>VKDS</th>"
+    for table in tables:
+        if not table.startswith(header):
+            assert table.count("<tr") <= 30, table[:300]
     # The parameter table once, with a column per vehicle and "—" where one does not apply.
-    assert text.count(">k_arb_f<") == 1 and text.count(">K_h_f<") == 1
+    parameter_tables = [t for t in tables if t.startswith(header)]
+    assert len(parameter_tables) == 1
+    assert parameter_tables[0].count(">k_arb_f<") == 1 and parameter_tables[0].count(">K_h_f<") == 1
     # No negative zero ("-0.0 %", "−0.00") anywhere in the page.
     assert not re.search(r"[-−]0\.0+(?![0-9])", text)
     assert "ζ = -1" not in text and "ζ = −1" not in text
