@@ -69,11 +69,11 @@ macro_rules! lane_op {
             }
         }
         impl<const W: usize> $assign_trait for Lanes<W> {
+            /// As a whole-value update: lane-by-lane stores read back as one vector would
+            /// defeat store forwarding (it cost the batch loop half its speed).
             #[inline(always)]
             fn $assign(&mut self, rhs: Self) {
-                for l in 0..W {
-                    self.0[l] = self.0[l] $op rhs.0[l];
-                }
+                *self = self.zip(rhs, |a, b| a $op b);
             }
         }
     };
