@@ -18,10 +18,10 @@ import contextlib
 import doctest
 import importlib
 import io
-import shutil
 import pkgutil
 import re
 import shlex
+import shutil
 import tomllib
 from pathlib import Path
 
