@@ -10,6 +10,10 @@
 //! arguments [`exp`] and [`ln`], the fdlibm/musl algorithms (within 1 ulp). All are well
 //! inside the 1e-14 relative accuracy the hot path's contract allows.
 
+// fdlibm's constants are quoted with the digits they were published with (each rounds to the
+// double the algorithm's error analysis assumes).
+#![allow(clippy::excessive_precision)]
+
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 
 /// `W` values, one per run of a batch.
@@ -125,15 +129,15 @@ const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
 /// ln(f64::MAX), 0 below the smallest subnormal, NaN for NaN.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    const INV_LN2: f64 = 1.442_695_040_888_963_387_00;
+    const INV_LN2: f64 = std::f64::consts::LOG2_E;
     const P1: f64 = 1.666_666_666_666_660_190_37e-1;
     const P2: f64 = -2.777_777_777_701_559_338_42e-3;
     const P3: f64 = 6.613_756_321_437_934_361_17e-5;
     const P4: f64 = -1.653_390_220_546_525_153_90e-6;
     const P5: f64 = 4.138_136_797_057_238_460_39e-8;
-    // Beyond these every result is inf or 0; the clamp keeps k's exponent bits in range. It
-    // drops a NaN (f64::max returns the other operand), so NaN is put back at the end.
-    let xc = x.max(-746.0).min(710.0);
+    // Beyond these every result is inf or 0; the clamp keeps k's exponent bits in range (a NaN
+    // gives meaningless bits, and NaN is returned at the end).
+    let xc = x.clamp(-746.0, 710.0);
     let t = xc * INV_LN2 + ROUND_MAGIC;
     let kf = t - ROUND_MAGIC;
     let k = (t.to_bits().wrapping_sub(ROUND_MAGIC.to_bits())) as i64;
@@ -150,7 +154,7 @@ pub fn exp(x: f64) -> f64 {
     } else {
         (64, f64::from_bits((1023 - 64) << 52))
     };
-    let scale = f64::from_bits(((k + bias + 1023) as u64) << 52);
+    let scale = f64::from_bits((k.wrapping_add(bias + 1023) as u64) << 52);
     let e = y * scale * unscale;
     if x.is_nan() {
         x

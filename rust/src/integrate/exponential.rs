@@ -683,10 +683,7 @@ mod tests {
             t.warnings
         );
         let e = t.energy.unwrap();
-        let last = e.stored.len() - 1;
-        let residual = e.stored[last] - e.stored[0] - e.work_input[last]
-            + e.work_dissipated[last]
-            + e.work_compressibility[last];
+        let residual = *e.residual().last().unwrap();
         let scale = e.work_input.iter().map(|w| w.abs()).fold(0.0, f64::max);
         assert!(
             residual.abs() < 1e-6 * scale,

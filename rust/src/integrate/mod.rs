@@ -78,9 +78,10 @@ impl Method {
 }
 
 /// Which equations are integrated.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Dynamics {
     /// MODEL.md's nonlinear right-hand side ([`Model::rhs`]).
+    #[default]
     Nonlinear,
     /// ẋ = A (x − x_eq) + B u about static equilibrium.
     Linear,
@@ -825,10 +826,7 @@ mod tests {
         o.track_energy = true;
         let t = simulate(&m, &input, &o).unwrap();
         let e = t.energy.unwrap();
-        let last = e.stored.len() - 1;
-        let residual = e.stored[last] - e.stored[0] - e.work_input[last]
-            + e.work_dissipated[last]
-            + e.work_compressibility[last];
+        let residual = *e.residual().last().unwrap();
         let scale = e.work_input.iter().map(|w| w.abs()).fold(0.0, f64::max);
         assert!(
             residual.abs() < 1e-6 * scale,

@@ -67,12 +67,6 @@ pub struct Trajectory {
     pub dynamics: Dynamics,
 }
 
-impl Default for Dynamics {
-    fn default() -> Self {
-        Dynamics::Nonlinear
-    }
-}
-
 /// Names of the energy channels, in the order [`Trajectory::channels`] appends them.
 pub const ENERGY_CHANNELS: [&str; 5] = [
     "energy_stored",

@@ -135,6 +135,7 @@ impl<const W: usize> Constants<W> {
     ) {
         let (q, v) = x.split_at(7);
         // Element by element: `copy_from_slice` of a few values becomes a memcpy call.
+        #[allow(clippy::manual_memcpy)]
         for i in 0..7 {
             dx[i] = v[i];
         }
@@ -162,6 +163,7 @@ impl<const W: usize> Constants<W> {
         const NQ: usize = 11;
         let (q, rest) = x.split_at(NQ);
         let (v, hs) = rest.split_at(NQ);
+        #[allow(clippy::manual_memcpy)] // as in rhs_vcs: no memcpy call on the hot path
         for i in 0..NQ {
             dx[i] = v[i];
         }
