@@ -1,5 +1,6 @@
 //! Fixed-step RK4 on the nonlinear model for `W` runs in lockstep ([`Lanes`]): the product's
-//! hot loop, for one run (`W = 1`) and for batches (`W = LANES`, one vector register group).
+//! hot loop, for one run (`W = 1`) and for batches (`W = LANES`, one vector register group),
+//! and [`simulate_many`], which groups a batch's jobs into such lanes.
 //!
 //! What the loop does not pay for, and how that stays safe:
 //! - fixed-size state arrays of the model's own size (14 or 32): no run-time loop lengths, no
@@ -16,7 +17,10 @@
 use super::recorder::Recorder;
 use super::system::Nonlinear;
 use super::trajectory::{Stats, Trajectory};
-use super::{fixed_step_grid, integration_error, Span};
+use super::{
+    checked_rk4_step, fixed_step_grid, integration_error, is_lockstep, prepare, simulate,
+    trajectory_bytes, SimOptions, Span,
+};
 use crate::error::{KdsError, Result};
 use crate::interrupt::CHECK_EVERY;
 use crate::lanes::Lanes;
@@ -301,4 +305,160 @@ fn replay<const N: usize, E: Equations<1, N>>(
         dt,
         "the state left the model's domain (seen at a periodic check)",
     )
+}
+
+// ---- batches ----------------------------------------------------------------------------------
+
+/// Run many independent simulations in parallel, in a rayon pool of `threads` threads of its
+/// own (None: `RAYON_NUM_THREADS` or every core); one result per job, in order.
+///
+/// Nonlinear RK4 runs without the power balance that share a suspension, a step and a span are
+/// stepped [`LANES`] at a time in lockstep (vector instructions; AVX2 where the processor has
+/// it): each result is bit-identical to the run alone.
+pub fn simulate_many(
+    jobs: &[(Model, InputSignal, SimOptions)],
+    threads: Option<usize>,
+) -> Result<Vec<Result<Trajectory>>> {
+    use rayon::prelude::*;
+    // Every trajectory of the batch is held at once: the limit bounds their sum.
+    let total: f64 = jobs
+        .iter()
+        .map(|(model, _, opts)| trajectory_bytes(model, opts))
+        .sum();
+    crate::limits::reserve("batch trajectories", total, 1)?;
+    let groups = lockstep_groups(jobs);
+    let done: Vec<Vec<(usize, Result<Trajectory>)>> = crate::parallel::in_pool(threads, || {
+        groups
+            .par_iter()
+            .map(|group| {
+                // Groups not yet started when Ctrl-C came do not start.
+                if let Err(e) = crate::interrupt::check() {
+                    return group.iter().map(|&j| (j, Err(e.clone()))).collect();
+                }
+                run_group(jobs, group)
+            })
+            .collect()
+    })?;
+    let mut results: Vec<Option<Result<Trajectory>>> = (0..jobs.len()).map(|_| None).collect();
+    for (j, result) in done.into_iter().flatten() {
+        results[j] = Some(result);
+    }
+    Ok(results
+        .into_iter()
+        .map(|r| r.unwrap_or(Err(KdsError::Interrupted)))
+        .collect())
+}
+
+/// The jobs in groups: up to [`LANES`] lockstep runs with equal suspension, step and span, and
+/// every other job alone. Groups keep the jobs' order within them.
+pub(super) fn lockstep_groups(jobs: &[(Model, InputSignal, SimOptions)]) -> Vec<Vec<usize>> {
+    type Key = (bool, u64, u64, u64, usize);
+    let mut open: Vec<(Key, Vec<usize>)> = Vec::new();
+    let mut groups = Vec::new();
+    for (j, (model, _, opts)) in jobs.iter().enumerate() {
+        let Some(dt) = opts.dt.filter(|_| is_lockstep(opts)) else {
+            groups.push(vec![j]);
+            continue;
+        };
+        let key = (
+            model.is_kds(),
+            dt.to_bits(),
+            opts.t_end.to_bits(),
+            opts.sample_dt.to_bits(),
+            opts.max_steps,
+        );
+        match open.iter_mut().position(|(k, _)| *k == key) {
+            Some(i) => {
+                open[i].1.push(j);
+                if open[i].1.len() == LANES {
+                    groups.push(open.swap_remove(i).1);
+                }
+            }
+            None => open.push((key, vec![j])),
+        }
+    }
+    groups.extend(open.into_iter().map(|(_, g)| g));
+    groups
+}
+
+/// The results of one group of [`lockstep_groups`]: a lone job runs by itself; a lockstep
+/// group checks each job as `simulate` does, then steps the ones that pass together, padding
+/// the lanes with copies of the first (their results dropped).
+fn run_group(
+    jobs: &[(Model, InputSignal, SimOptions)],
+    group: &[usize],
+) -> Vec<(usize, Result<Trajectory>)> {
+    if let [j] = group {
+        let (model, input, opts) = &jobs[*j];
+        return vec![(*j, simulate(model, input, opts))];
+    }
+    let mut out = Vec::with_capacity(group.len());
+    let mut ready = Vec::with_capacity(LANES);
+    for &j in group {
+        let (model, input, opts) = &jobs[j];
+        match prepare(model, input, opts).and_then(|(x0, span)| {
+            let (dt, limit) = checked_rk4_step(model, opts)?;
+            Ok((x0, span, dt, limit))
+        }) {
+            Ok(prepared) => ready.push((j, prepared)),
+            Err(e) => out.push((j, Err(e))),
+        }
+    }
+    let Some((_, (_, span, dt, _))) = ready.first() else {
+        return out;
+    };
+    // The lanes share the span (the grouping key); each watches its own model's precharge.
+    let (span, dt) = (*span, *dt);
+    let lane = |k: usize| {
+        let (j, (x0, _, _, _)) = &ready[k.min(ready.len() - 1)];
+        let (model, input, _) = &jobs[*j];
+        Lane {
+            model,
+            input,
+            x0: x0.as_slice(),
+        }
+    };
+    let lanes: [Lane<'_>; LANES] = std::array::from_fn(lane);
+    match rk4_batch(lanes, &span, dt) {
+        Ok(results) => {
+            for ((j, (_, _, _, limit)), result) in ready.iter().zip(results) {
+                out.push((
+                    *j,
+                    result.map(|mut traj| {
+                        traj.stability = Some(*limit);
+                        traj
+                    }),
+                ));
+            }
+        }
+        Err(e) => out.extend(ready.iter().map(|(j, _)| (*j, Err(e.clone())))),
+    }
+    out
+}
+
+/// [`rk4_lockstep`] on [`LANES`] runs, compiled for AVX2 where the processor has it (the
+/// lanes' arithmetic is the same IEEE operations either way: no fused multiply–add).
+fn rk4_batch(
+    lanes: [Lane<'_>; LANES],
+    span: &Span,
+    dt: f64,
+) -> Result<[Result<Trajectory>; LANES]> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { rk4_batch_avx2(lanes, span, dt) };
+        }
+    }
+    rk4_lockstep::<LANES>(lanes, span, dt)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn rk4_batch_avx2(
+    lanes: [Lane<'_>; LANES],
+    span: &Span,
+    dt: f64,
+) -> Result<[Result<Trajectory>; LANES]> {
+    rk4_lockstep::<LANES>(lanes, span, dt)
 }

@@ -1,11 +1,14 @@
 //! Time integration of the model: fixed-step RK4 (refused above its stability limit), the
-//! Dormand–Prince 5(4) pair with error control and dense output, and the exact discretization
-//! of the linear model (via [`crate::linear::Discretized`], first-order hold).
+//! Dormand–Prince 5(4) pair with error control and dense output, ETDRK4 on the linearization,
+//! and the exact discretization of the linear model (via [`crate::linear::Discretized`],
+//! first-order hold).
 //!
 //! One file per algorithm: [`stability`] (the RK4 limit), [`system`] (the equations marched:
-//! nonlinear and linear), `rk4`, `dopri`, `exact`, the recorder every run samples through, and
+//! nonlinear and linear), `lockstep` (the nonlinear RK4 hot loop, one run or four in lockstep,
+//! and the batch entry [`simulate_many`]), `rk4` (the generic RK4: linear model, power
+//! balance), `dopri`, `exponential`, `exact`, the recorder every run samples through, and
 //! [`trajectory`] (what a run returns). This file holds the options and the one entry point,
-//! [`simulate`], which dispatches a method over either system through one generic path.
+//! [`simulate`], which dispatches a method over either system.
 //!
 //! Every loop is bounded (`max_steps`); a state that stops being finite, empties a chamber or
 //! drives a pressure to zero ends the run with [`KdsError::Integration`] naming the time and the
@@ -32,7 +35,8 @@ use dopri::{dopri_run, Control};
 use exact::exact_run;
 use exponential::exponential_run;
 pub use exponential::DEFAULT_EXPONENTIAL_DT;
-use lockstep::{rk4_lockstep, Lane, LANES};
+pub use lockstep::simulate_many;
+use lockstep::{rk4_lockstep, Lane};
 use rk4::rk4_run;
 use system::{Linear, Nonlinear, System, BUF};
 
@@ -384,7 +388,7 @@ fn prepare(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result<(Vec
 }
 
 /// Fixed-step RK4 on the nonlinear model without the power balance: the hot loop
-/// ([`lockstep`]), alone or in groups of [`LANES`].
+/// ([`lockstep`]), alone or in groups of [`lockstep::LANES`].
 fn is_lockstep(opts: &SimOptions) -> bool {
     opts.method == Method::Rk4 && opts.dynamics == Dynamics::Nonlinear && !opts.track_energy
 }
@@ -505,162 +509,9 @@ fn tolerances(model: &Model, opts: &SimOptions, n_aug: usize) -> Result<Vec<f64>
     }
 }
 
-/// Run many independent simulations in parallel, in a rayon pool of `threads` threads of its
-/// own (None: `RAYON_NUM_THREADS` or every core); one result per job, in order.
-///
-/// Nonlinear RK4 runs without the power balance that share a suspension, a step and a span are
-/// stepped [`LANES`] at a time in lockstep (vector instructions; AVX2 where the processor has
-/// it): each result is bit-identical to the run alone.
-pub fn simulate_many(
-    jobs: &[(Model, InputSignal, SimOptions)],
-    threads: Option<usize>,
-) -> Result<Vec<Result<Trajectory>>> {
-    use rayon::prelude::*;
-    // Every trajectory of the batch is held at once: the limit bounds their sum.
-    let total: f64 = jobs
-        .iter()
-        .map(|(model, _, opts)| trajectory_bytes(model, opts))
-        .sum();
-    crate::limits::reserve("batch trajectories", total, 1)?;
-    let groups = lockstep_groups(jobs);
-    let done: Vec<Vec<(usize, Result<Trajectory>)>> = crate::parallel::in_pool(threads, || {
-        groups
-            .par_iter()
-            .map(|group| {
-                // Groups not yet started when Ctrl-C came do not start.
-                if let Err(e) = crate::interrupt::check() {
-                    return group.iter().map(|&j| (j, Err(e.clone()))).collect();
-                }
-                run_group(jobs, group)
-            })
-            .collect()
-    })?;
-    let mut results: Vec<Option<Result<Trajectory>>> = (0..jobs.len()).map(|_| None).collect();
-    for (j, result) in done.into_iter().flatten() {
-        results[j] = Some(result);
-    }
-    Ok(results
-        .into_iter()
-        .map(|r| r.unwrap_or(Err(KdsError::Interrupted)))
-        .collect())
-}
-
-/// The jobs in groups: up to [`LANES`] lockstep runs with equal suspension, step and span, and
-/// every other job alone. Groups keep the jobs' order within them.
-fn lockstep_groups(jobs: &[(Model, InputSignal, SimOptions)]) -> Vec<Vec<usize>> {
-    type Key = (bool, u64, u64, u64, usize);
-    let mut open: Vec<(Key, Vec<usize>)> = Vec::new();
-    let mut groups = Vec::new();
-    for (j, (model, _, opts)) in jobs.iter().enumerate() {
-        let Some(dt) = opts.dt.filter(|_| is_lockstep(opts)) else {
-            groups.push(vec![j]);
-            continue;
-        };
-        let key = (
-            model.is_kds(),
-            dt.to_bits(),
-            opts.t_end.to_bits(),
-            opts.sample_dt.to_bits(),
-            opts.max_steps,
-        );
-        match open.iter_mut().position(|(k, _)| *k == key) {
-            Some(i) => {
-                open[i].1.push(j);
-                if open[i].1.len() == LANES {
-                    groups.push(open.swap_remove(i).1);
-                }
-            }
-            None => open.push((key, vec![j])),
-        }
-    }
-    groups.extend(open.into_iter().map(|(_, g)| g));
-    groups
-}
-
-/// The results of one group of [`lockstep_groups`]: a lone job runs by itself; a lockstep
-/// group checks each job as `simulate` does, then steps the ones that pass together, padding
-/// the lanes with copies of the first (their results dropped).
-fn run_group(
-    jobs: &[(Model, InputSignal, SimOptions)],
-    group: &[usize],
-) -> Vec<(usize, Result<Trajectory>)> {
-    if let [j] = group {
-        let (model, input, opts) = &jobs[*j];
-        return vec![(*j, simulate(model, input, opts))];
-    }
-    let mut out = Vec::with_capacity(group.len());
-    let mut ready = Vec::with_capacity(LANES);
-    for &j in group {
-        let (model, input, opts) = &jobs[j];
-        match prepare(model, input, opts).and_then(|(x0, span)| {
-            let (dt, limit) = checked_rk4_step(model, opts)?;
-            Ok((x0, span, dt, limit))
-        }) {
-            Ok(prepared) => ready.push((j, prepared)),
-            Err(e) => out.push((j, Err(e))),
-        }
-    }
-    let Some((_, (_, span, dt, _))) = ready.first() else {
-        return out;
-    };
-    // The lanes share the span (the grouping key); each watches its own model's precharge.
-    let (span, dt) = (*span, *dt);
-    let lane = |k: usize| {
-        let (j, (x0, _, _, _)) = &ready[k.min(ready.len() - 1)];
-        let (model, input, _) = &jobs[*j];
-        Lane {
-            model,
-            input,
-            x0: x0.as_slice(),
-        }
-    };
-    let lanes: [Lane<'_>; LANES] = std::array::from_fn(lane);
-    match rk4_batch(lanes, &span, dt) {
-        Ok(results) => {
-            for ((j, (_, _, _, limit)), result) in ready.iter().zip(results) {
-                out.push((
-                    *j,
-                    result.map(|mut traj| {
-                        traj.stability = Some(*limit);
-                        traj
-                    }),
-                ));
-            }
-        }
-        Err(e) => out.extend(ready.iter().map(|(j, _)| (*j, Err(e.clone())))),
-    }
-    out
-}
-
-/// [`rk4_lockstep`] on [`LANES`] runs, compiled for AVX2 where the processor has it (the
-/// lanes' arithmetic is the same IEEE operations either way: no fused multiply–add).
-fn rk4_batch(
-    lanes: [Lane<'_>; LANES],
-    span: &Span,
-    dt: f64,
-) -> Result<[Result<Trajectory>; LANES]> {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the processor supports AVX2 (checked just above).
-            return unsafe { rk4_batch_avx2(lanes, span, dt) };
-        }
-    }
-    rk4_lockstep::<LANES>(lanes, span, dt)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn rk4_batch_avx2(
-    lanes: [Lane<'_>; LANES],
-    span: &Span,
-    dt: f64,
-) -> Result<[Result<Trajectory>; LANES]> {
-    rk4_lockstep::<LANES>(lanes, span, dt)
-}
-
 #[cfg(test)]
 mod tests {
+    use super::lockstep::{lockstep_groups, LANES};
     use super::*;
     use crate::model::{BETA as BETA_A, N_INPUTS};
     use crate::params::{Params, Suspension};

@@ -74,26 +74,9 @@ impl System for Nonlinear<'_> {
     }
     #[inline(always)]
     fn healthy(&self, x: &[f64]) -> bool {
-        let x = &x[..self.n_model];
-        // NaN and ±Inf propagate through a sum (physical states cannot overflow it): one
-        // reduction instead of a branch per entry on the hot path.
-        if !x.iter().sum::<f64>().is_finite() {
-            return false;
-        }
-        if self.model.is_kds() {
-            let h = self.model.hydraulic_offset();
-            let hy = &self.model.hydraulics;
-            for axle in 0..2 {
-                let [top, bottom] = hy.chamber_volumes(self.model.stroke(x, axle));
-                if top <= 0.0 || bottom <= 0.0 {
-                    return false;
-                }
-            }
-            if x[h..h + 6].iter().any(|&p| p <= 0.0) {
-                return false;
-            }
-        }
-        true
+        let n = self.n_model;
+        self.kernel
+            .lane_healthy(self.model.suspension, 0, n, |i| x[i])
     }
     fn diagnose(&self, x: &[f64]) -> String {
         match self.model.check_state(&x[..self.n_model]) {

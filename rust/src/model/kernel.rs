@@ -229,30 +229,41 @@ impl<const W: usize> Constants<W> {
     /// pressures positive): one flag per lane.
     #[inline(always)]
     pub fn healthy<const N: usize>(&self, suspension: Suspension, x: &[Lanes<W>; N]) -> [bool; W] {
-        std::array::from_fn(|l| {
-            // NaN and ±inf propagate through a sum (physical states cannot overflow it).
-            let mut sum = 0.0;
-            for xi in x {
-                sum += xi.0[l];
-            }
-            if !sum.is_finite() {
+        std::array::from_fn(|l| self.lane_healthy(suspension, l, N, |i| x[i].0[l]))
+    }
+
+    /// The check of [`Self::healthy`] for lane `l` of a state of `n` values read by `x`: also
+    /// the one-run check of `integrate::system::Nonlinear`.
+    #[inline(always)]
+    pub fn lane_healthy(
+        &self,
+        suspension: Suspension,
+        l: usize,
+        n: usize,
+        x: impl Fn(usize) -> f64,
+    ) -> bool {
+        // NaN and ±inf propagate through a sum (physical states cannot overflow it): one
+        // reduction instead of a branch per entry.
+        let mut sum = 0.0;
+        for i in 0..n {
+            sum += x(i);
+        }
+        if !sum.is_finite() {
+            return false;
+        }
+        if suspension == Suspension::Conventional {
+            return true;
+        }
+        let h = 22;
+        for axle in 0..2 {
+            let stroke = self.l_2.0[l] * (x(BETA + 2 * axle) - x(BETA + 2 * axle + 1));
+            let v_top = self.chamber_volume.0[l] - self.area_top.0[l] * stroke;
+            let v_bottom = self.chamber_volume.0[l] + self.area_bottom.0[l] * stroke;
+            if v_top <= 0.0 || v_bottom <= 0.0 {
                 return false;
             }
-            if suspension == Suspension::Conventional {
-                return true;
-            }
-            let h = 22;
-            for axle in 0..2 {
-                let stroke =
-                    self.l_2.0[l] * (x[BETA + 2 * axle].0[l] - x[BETA + 2 * axle + 1].0[l]);
-                let v_top = self.chamber_volume.0[l] - self.area_top.0[l] * stroke;
-                let v_bottom = self.chamber_volume.0[l] + self.area_bottom.0[l] * stroke;
-                if v_top <= 0.0 || v_bottom <= 0.0 {
-                    return false;
-                }
-            }
-            (0..6).all(|k| x[h + k].0[l] > 0.0)
-        })
+        }
+        (0..6).all(|k| x(h + k) > 0.0)
     }
 }
 
