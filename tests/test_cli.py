@@ -141,7 +141,7 @@ def test_warnings_print_once(monkeypatch, capsys):
             warnings.warn("the same thing", UserWarning, stacklevel=1)
         return 0
 
-    monkeypatch.setattr(cli, "_spectrum", twice)
+    monkeypatch.setattr(cli.modes, "_spectrum", twice)
     assert main(["spectrum"]) == 0
     assert capsys.readouterr().err == "kds: warning: the same thing\n"
 

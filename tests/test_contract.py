@@ -259,7 +259,7 @@ def _fail_if_computed(*args, **kwargs):
     [
         (["ride", "--plot", "fig.xyz"], "unknown figure format 'xyz'", "kds.ride.rms_vs_speed"),
         (["ride", "--plot", "fig"], "unknown figure format '(none)'", "kds.ride.rms_vs_speed"),
-        (["simulate", "bump", "--csv", "."], "is a folder", "kds.cli.simulate_batch"),
+        (["simulate", "bump", "--csv", "."], "is a folder", "kds.cli.simulate.simulate_batch"),
         (["reproduce", "--out", "afile"], "afile is a file", "kds.reproduce.reproduce"),
         (["reproduce", "--out", "afile/sub"], "afile is a file", "kds.reproduce.reproduce"),
         (["ride", "--seeds", str(10**30), "--speed", "50"], "seeds", None),
