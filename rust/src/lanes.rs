@@ -256,17 +256,24 @@ impl Power {
         }
     }
 
+    const ONE: u64 = 0x3ff0_0000_0000_0000;
+    const MANTISSA: u64 = 0x000f_ffff_ffff_ffff;
+    const TOP8: u64 = 0x000f_f000_0000_0000;
+
+    /// The octave and mantissa table indices of r's bits.
+    #[inline(always)]
+    fn indices(bits: u64) -> (usize, usize) {
+        let octave = ((bits >> 52) as usize).wrapping_sub(1023 - 8) & 15;
+        (octave, ((bits >> 44) & 0xff) as usize)
+    }
+
     /// r^a for r in [MIN, MAX) (what `pow` checks).
     #[inline(always)]
     pub fn by_table(&self, r: f64) -> f64 {
-        const ONE: u64 = 0x3ff0_0000_0000_0000;
-        const MANTISSA: u64 = 0x000f_ffff_ffff_ffff;
-        const TOP8: u64 = 0x000f_f000_0000_0000;
         let bits = r.to_bits();
-        let octave = ((bits >> 52) as usize).wrapping_sub(1023 - 8) & 15;
-        let j = ((bits >> 44) & 0xff) as usize;
-        let m = f64::from_bits((bits & MANTISSA) | ONE);
-        let m_j = f64::from_bits((bits & TOP8) | ONE);
+        let (octave, j) = Self::indices(bits);
+        let m = f64::from_bits((bits & Self::MANTISSA) | Self::ONE);
+        let m_j = f64::from_bits((bits & Self::TOP8) | Self::ONE);
         // m − m_j is exact (same exponent, m_j is m's leading bits).
         let d = (m - m_j) * self.inverse[j];
         let [c1, c2, c3, c4, c5] = self.series;
@@ -274,6 +281,70 @@ impl Power {
         let d2 = d * d;
         let series = (1.0 + c1 * d) + d2 * ((c2 + c3 * d) + d2 * (c4 + c5 * d));
         self.octave[octave] * self.mantissa[j] * series
+    }
+}
+
+/// [`Power`] for `W` lanes, each with its own exponent: the table lookups per lane, the bit
+/// manipulation and the arithmetic on whole lanes (the batch loop's gas law). Each lane gets
+/// the bits [`Power::pow`] gives it.
+#[derive(Clone, Debug)]
+pub struct PowerLanes<const W: usize> {
+    tables: [Power; W],
+    series: [Lanes<W>; 5],
+}
+
+impl<const W: usize> PowerLanes<W> {
+    pub fn new(exponents: [f64; W]) -> Self {
+        let tables = exponents.map(Power::new);
+        let mut series = [Lanes::ZERO; 5];
+        for (k, s) in series.iter_mut().enumerate() {
+            for (lane, table) in s.0.iter_mut().zip(&tables) {
+                *lane = table.series[k];
+            }
+        }
+        PowerLanes { tables, series }
+    }
+
+    /// r^a lane by lane.
+    #[inline(always)]
+    pub fn pow(&self, r: Lanes<W>) -> Lanes<W> {
+        // Non-short-circuit, so that the test is one vector comparison; NaN fails it.
+        let mut in_table = true;
+        for l in 0..W {
+            in_table &= (r.0[l] >= Power::MIN) & (r.0[l] < Power::MAX);
+        }
+        if in_table {
+            self.by_table(r)
+        } else {
+            let mut out = r;
+            for l in 0..W {
+                out.0[l] = self.tables[l].pow(r.0[l]);
+            }
+            out
+        }
+    }
+
+    /// [`Power::by_table`] on every lane, the same operations in the same order.
+    #[inline(always)]
+    fn by_table(&self, r: Lanes<W>) -> Lanes<W> {
+        let (mut m, mut m_j) = (r, r);
+        let (mut octave, mut mantissa, mut inverse) = (r, r, r);
+        for l in 0..W {
+            let bits = r.0[l].to_bits();
+            let (e, j) = Power::indices(bits);
+            m.0[l] = f64::from_bits((bits & Power::MANTISSA) | Power::ONE);
+            m_j.0[l] = f64::from_bits((bits & Power::TOP8) | Power::ONE);
+            let table = &self.tables[l];
+            octave.0[l] = table.octave[e];
+            mantissa.0[l] = table.mantissa[j];
+            inverse.0[l] = table.inverse[j];
+        }
+        let d = (m - m_j) * inverse;
+        let [c1, c2, c3, c4, c5] = self.series;
+        let d2 = d * d;
+        let one = Lanes::splat(1.0);
+        let series = (one + c1 * d) + d2 * ((c2 + c3 * d) + d2 * (c4 + c5 * d));
+        octave * mantissa * series
     }
 }
 

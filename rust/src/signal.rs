@@ -9,6 +9,7 @@
 //! integrator's order.
 
 use crate::error::{KdsError, Result};
+use crate::lanes::Lanes;
 use crate::model::N_INPUTS;
 
 /// A piecewise-linear input history (SI: m for road heights, N m for the roll moment).
@@ -201,6 +202,68 @@ impl Cursor<'_> {
     }
 }
 
+/// The signals of `W` lockstep runs that share their sample times, interleaved lane-innermost:
+/// one segment search for all lanes and the interpolation on whole lanes. Each lane gets the
+/// bits its own [`Cursor::value`] would give (the same operations in the same order).
+pub struct SharedSignals<'a, const W: usize> {
+    /// Over the first signal: its times are every lane's.
+    cursor: Cursor<'a>,
+    values: Vec<[Lanes<W>; N_INPUTS]>,
+    slopes: Vec<[Lanes<W>; N_INPUTS]>,
+}
+
+impl<'a, const W: usize> SharedSignals<'a, W> {
+    /// The interleaved copy costs 2 · 8 · W · 5 bytes per sample: above this the lanes keep
+    /// their own cursors rather than double a long road's memory.
+    const MAX_BYTES: usize = 32 << 20;
+
+    /// None unless every signal has the first one's sample times (and the copy is small).
+    pub fn new(signals: [&'a InputSignal; W]) -> Option<Self> {
+        let first = signals[0];
+        let n = first.times.len();
+        if n * 2 * 8 * W * N_INPUTS > Self::MAX_BYTES
+            || signals.iter().any(|s| s.times != first.times)
+        {
+            return None;
+        }
+        let interleave = |rows: &dyn Fn(&InputSignal) -> &[f64]| {
+            (0..n)
+                .map(|k| {
+                    let mut row = [Lanes::ZERO; N_INPUTS];
+                    for (l, signal) in signals.iter().enumerate() {
+                        for (c, lane) in row.iter_mut().enumerate() {
+                            lane.0[l] = rows(signal)[k * N_INPUTS + c];
+                        }
+                    }
+                    row
+                })
+                .collect()
+        };
+        Some(SharedSignals {
+            cursor: first.cursor(),
+            values: interleave(&|s| &s.values),
+            slopes: interleave(&|s| &s.slopes),
+        })
+    }
+
+    /// Every lane's input at `t` ([`Cursor::seek`], then [`Cursor::value`]).
+    #[inline(always)]
+    pub fn value(&mut self, t: f64) -> [Lanes<W>; N_INPUTS] {
+        self.cursor.seek(t);
+        let k = self.cursor.segment;
+        let mut value = self.values[k];
+        if self.cursor.before {
+            return value;
+        }
+        let slope = &self.slopes[k];
+        let dt = t - self.cursor.signal.times[k];
+        for c in 0..N_INPUTS {
+            value[c] += dt * slope[c];
+        }
+        value
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -244,6 +307,36 @@ mod tests {
         assert_eq!(s.next_sample_after(times[0] - 1.0), Some(times[0]));
         assert_eq!(s.next_sample_after(times[0]), Some(times[1]));
         assert_eq!(s.next_sample_after(*times.last().unwrap()), None);
+    }
+
+    #[test]
+    fn shared_signals_give_each_lane_its_own_cursors_bits() {
+        let scaled = |f: f64| {
+            let r = ramp();
+            let values = r.values.iter().map(|v| v * f).collect();
+            InputSignal::new(r.times.clone(), values).unwrap()
+        };
+        let signals = [scaled(1.0), scaled(-0.3), scaled(7.0), scaled(1e-3)];
+        let mut shared = SharedSignals::<4>::new(std::array::from_fn(|l| &signals[l])).unwrap();
+        let mut cursors = signals.each_ref().map(InputSignal::cursor);
+        // Before the first sample, within, on sample times, past the last, and one step back.
+        for t in [-1.0, 0.0, 0.3, 1.0, 1.7, 2.999, 3.0, 5.0, 2.5] {
+            let lanes = shared.value(t);
+            for (l, cursor) in cursors.iter_mut().enumerate() {
+                cursor.seek(t);
+                let alone = cursor.value(t);
+                for c in 0..N_INPUTS {
+                    assert_eq!(
+                        lanes[c].0[l].to_bits(),
+                        alone[c].to_bits(),
+                        "t {t}, lane {l}"
+                    );
+                }
+            }
+        }
+        // Other sample times: no shared table.
+        let other = InputSignal::new(vec![0.0, 1.0, 3.5], ramp().values).unwrap();
+        assert!(SharedSignals::<2>::new([&signals[0], &other]).is_none());
     }
 
     #[test]

@@ -27,7 +27,7 @@ use crate::lanes::Lanes;
 use crate::model::kernel::{Constants, N_KDS, N_VCS};
 use crate::model::{Model, N_INPUTS, P_A1};
 use crate::params::Suspension;
-use crate::signal::{Cursor, InputSignal};
+use crate::signal::{Cursor, InputSignal, SharedSignals};
 
 /// Runs per batch group: four f64 fill one 256-bit register.
 pub const LANES: usize = 4;
@@ -83,6 +83,32 @@ pub(crate) fn rk4_lockstep<const W: usize>(
     match lanes[0].model.suspension {
         Suspension::Conventional => run::<W, N_VCS, Vcs>(lanes, span, dt),
         Suspension::Kds => run::<W, N_KDS, Kds>(lanes, span, dt),
+    }
+}
+
+/// Where a group's stepping reads its inputs: one interleaved table when the lanes' signals
+/// share their sample times (the usual batch: one scenario or one road grid), else one cursor
+/// per lane. A lone run keeps its cursor (a copy would buy it nothing).
+enum GroupInputs<'a, const W: usize> {
+    Shared(SharedSignals<'a, W>),
+    PerLane([Cursor<'a>; W]),
+}
+
+impl<'a, const W: usize> GroupInputs<'a, W> {
+    fn new(lanes: &[Lane<'a>; W]) -> Self {
+        let signals: [&'a InputSignal; W] = std::array::from_fn(|l| lanes[l].input);
+        match (W > 1).then(|| SharedSignals::new(signals)).flatten() {
+            Some(shared) => GroupInputs::Shared(shared),
+            None => GroupInputs::PerLane(signals.map(InputSignal::cursor)),
+        }
+    }
+
+    #[inline(always)]
+    fn at(&mut self, t: f64) -> [Lanes<W>; N_INPUTS] {
+        match self {
+            GroupInputs::Shared(shared) => shared.value(t),
+            GroupInputs::PerLane(cursors) => inputs_at(cursors, t),
+        }
     }
 }
 
@@ -181,7 +207,9 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
     let mut below_precharge = [[false; 2]; W];
     let mut failed: [Option<KdsError>; W] = std::array::from_fn(|_| None);
     let mut checkpoint = (0usize, x);
-    let mut u0 = inputs_at(&mut cursors, 0.0);
+    // The recorders read the inputs through `cursors`; the steps through `inputs`.
+    let mut inputs = GroupInputs::new(&lanes);
+    let mut u0 = inputs.at(0.0);
     let mut work = Work::new();
     for step_index in 0..steps {
         if step_index % CHECK_EVERY == 0 {
@@ -198,9 +226,9 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
         }
         let t = step_index as f64 * dt;
         let (tm, t1) = (t + 0.5 * dt, (step_index + 1) as f64 * dt);
-        let uh = inputs_at(&mut cursors, tm);
+        let uh = inputs.at(tm);
         // The step's own segment gives the input at its end (as rk4.rs: seek t1 after tm).
-        let u1 = inputs_at(&mut cursors, t1);
+        let u1 = inputs.at(t1);
         step::<W, N, E>(&c, &mut x, [&u0, &uh, &u1], dt, &mut work);
         u0 = u1;
         if let Some(a) = accumulator {
@@ -219,7 +247,6 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
                     recorders[l].record(&systems[l], t1, &lane_state(&x, l), &mut cursors[l]);
                 }
             }
-            // record() seeks t1 too: the cursors are where the next step expects them.
         }
     }
     check_lanes::<W, N, E>(&c, &lanes, &mut x, &mut checkpoint, steps, dt, &mut failed);

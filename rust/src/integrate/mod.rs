@@ -741,6 +741,50 @@ mod tests {
     }
 
     #[test]
+    fn lanes_with_their_own_sample_times_are_bit_identical_too() {
+        let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.3, 1e-3);
+        o.dt = Some(1e-4);
+        // A signal on a 2 ms grid (the others' is 1 ms).
+        let coarse = |scale: f64| {
+            let n = 151;
+            let mut v = vec![0.0; n * N_INPUTS];
+            for k in 0..n {
+                v[k * N_INPUTS + 1] = scale * 1e-4 * k as f64;
+                v[k * N_INPUTS + 4] = scale * 40.0 * k as f64;
+            }
+            InputSignal::uniform(0.0, 2e-3, v).unwrap()
+        };
+        // Group 1: the lanes' grids differ (each keeps its cursor). Group 2: all on the coarse
+        // grid (one shared table).
+        let mut jobs = Vec::new();
+        for k in 0..4 {
+            let model = design(26e5 + 1e5 * k as f64, 16e3);
+            let input = if k == 2 {
+                coarse(1.0)
+            } else {
+                excitation(0.3, 1.0 + 0.2 * k as f64)
+            };
+            jobs.push((model, input, o.clone()));
+        }
+        for k in 0..4 {
+            jobs.push((
+                design(30e5, 14e3 + 1e3 * k as f64),
+                coarse(1.0 + 0.5 * k as f64),
+                o.clone(),
+            ));
+        }
+        assert_eq!(
+            lockstep_groups(&jobs),
+            vec![vec![0, 1, 2, 3], vec![4, 5, 6, 7]]
+        );
+        let batch = simulate_many(&jobs, Some(1)).unwrap();
+        for ((model, input, opts), together) in jobs.iter().zip(&batch) {
+            let alone = simulate(model, input, opts).unwrap();
+            assert_eq!(together.as_ref().unwrap(), &alone);
+        }
+    }
+
+    #[test]
     fn a_failing_lane_gets_the_error_of_a_per_step_check_and_spares_the_others() {
         // A roll moment far beyond any manoeuvre strokes a cylinder until a chamber empties.
         let mut v = vec![0.0; 2 * N_INPUTS];

@@ -4,7 +4,7 @@
 //! `Model::rhs` itself calls this with `W = 1`: one formula, wherever it is evaluated.
 
 use super::{Model, BETA, N_INPUTS, P_A1, P_FT, Q_FT, WHEEL};
-use crate::lanes::{Lanes, Power};
+use crate::lanes::{Lanes, PowerLanes};
 use crate::params::Suspension;
 
 /// States of the VCS (7 coordinates and their rates) and of the VKDS (11, their rates, 10
@@ -39,7 +39,7 @@ pub(crate) struct Constants<const W: usize> {
     inv_inertance: Lanes<W>,
     gas_scale: Lanes<W>,
     /// (P_a/P_0)^(1/n) of each lane's gas law.
-    gas_power: [Power; W],
+    gas_power: PowerLanes<W>,
 }
 
 impl<const W: usize> Constants<W> {
@@ -74,9 +74,9 @@ impl<const W: usize> Constants<W> {
             resistance: lane(&|m| m.hydraulics.resistance),
             quadratic_loss: lane(&|m| m.hydraulics.quadratic_loss),
             inv_inertance: lane(&|m| 1.0 / m.hydraulics.inertance),
-            gas_power: std::array::from_fn(|l| {
-                Power::new(1.0 / models[l].hydraulics.polytropic_index)
-            }),
+            gas_power: PowerLanes::new(std::array::from_fn(|l| {
+                1.0 / models[l].hydraulics.polytropic_index
+            })),
             gas_scale: lane(&|m| m.hydraulics.polytropic_index / m.hydraulics.gas_volume),
         }
     }
@@ -178,43 +178,12 @@ impl<const W: usize> Constants<W> {
             force[BETA + i] += tau;
         }
         let (dq, dh) = dx.split_at_mut(2 * NQ);
-        for axle in 0..2 {
-            let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
-            let stroke = self.l_2 * (q[bl] - q[br]);
-            let stroke_rate = self.l_2 * (v[bl] - v[br]);
-            let (top, bottom) = (P_FT + 2 * axle, P_FT + 2 * axle + 1);
-            let (p_top, p_bottom) = (hs[top], hs[bottom]);
-            // Net cylinder force (P_t − P_0) A_t − (P_b − P_0) A_b.
-            let f = (p_top - self.mean_pressure) * self.area_top
-                - (p_bottom - self.mean_pressure) * self.area_bottom;
-            force[bl] -= self.l_2 * f;
-            force[br] += self.l_2 * f;
-            let v_top = self.chamber_volume - self.area_top * stroke;
-            let v_bottom = self.chamber_volume + self.area_bottom * stroke;
-            let leak = (p_top - p_bottom) * self.leak_conductance;
-            dh[top] =
-                self.bulk_modulus / v_top * (self.area_top * stroke_rate - hs[Q_FT + top] - leak);
-            dh[bottom] = self.bulk_modulus / v_bottom
-                * (-(self.area_bottom * stroke_rate) - hs[Q_FT + bottom] + leak);
-        }
-        for acc in 0..2 {
-            let p_a = hs[P_A1 + acc];
-            // Circuit 1 (acc 0) collects the top chambers ft, rt; circuit 2 the bottom ones.
-            let inflow = hs[Q_FT + acc] + hs[Q_FT + 2 + acc];
-            // n P_a / V_g with V_g = V_g0 (P_0/P_a)^(1/n).
-            let ratio = p_a * self.inv_mean_pressure;
-            let mut volume_ratio = ratio;
-            if ratio.0.iter().all(|r| (Power::MIN..Power::MAX).contains(r)) {
-                for l in 0..W {
-                    volume_ratio.0[l] = self.gas_power[l].by_table(ratio.0[l]);
-                }
-            } else {
-                for l in 0..W {
-                    volume_ratio.0[l] = self.gas_power[l].pow(ratio.0[l]);
-                }
-            }
-            dh[P_A1 + acc] = self.gas_scale * p_a * volume_ratio * inflow;
-        }
+        // Written out per axle and accumulator: the loops' bodies are long enough that the
+        // compiler keeps them rolled, and the lane arrays then go through memory.
+        self.cylinder(0, q, v, hs, &mut force, dh);
+        self.cylinder(1, q, v, hs, &mut force, dh);
+        self.accumulator(0, hs, dh);
+        self.accumulator(1, hs, dh);
         for j in 0..4 {
             let flow = hs[Q_FT + j];
             let drop = hs[P_FT + j] - hs[P_A1 + j % 2];
@@ -223,6 +192,47 @@ impl<const W: usize> Constants<W> {
                     * self.inv_inertance;
         }
         self.accelerations(q, u, &station, &mut force, &mut dq[NQ..]);
+    }
+
+    /// The cylinder of `axle` (0 front, 1 rear): its force on the half bars and its chambers'
+    /// pressure rates.
+    #[inline(always)]
+    fn cylinder(
+        &self,
+        axle: usize,
+        q: &[Lanes<W>],
+        v: &[Lanes<W>],
+        hs: &[Lanes<W>],
+        force: &mut [Lanes<W>; 11],
+        dh: &mut [Lanes<W>],
+    ) {
+        let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
+        let stroke = self.l_2 * (q[bl] - q[br]);
+        let stroke_rate = self.l_2 * (v[bl] - v[br]);
+        let (top, bottom) = (P_FT + 2 * axle, P_FT + 2 * axle + 1);
+        let (p_top, p_bottom) = (hs[top], hs[bottom]);
+        // Net cylinder force (P_t − P_0) A_t − (P_b − P_0) A_b.
+        let f = (p_top - self.mean_pressure) * self.area_top
+            - (p_bottom - self.mean_pressure) * self.area_bottom;
+        force[bl] -= self.l_2 * f;
+        force[br] += self.l_2 * f;
+        let v_top = self.chamber_volume - self.area_top * stroke;
+        let v_bottom = self.chamber_volume + self.area_bottom * stroke;
+        let leak = (p_top - p_bottom) * self.leak_conductance;
+        dh[top] = self.bulk_modulus / v_top * (self.area_top * stroke_rate - hs[Q_FT + top] - leak);
+        dh[bottom] = self.bulk_modulus / v_bottom
+            * (-(self.area_bottom * stroke_rate) - hs[Q_FT + bottom] + leak);
+    }
+
+    /// The pressure rate of accumulator `acc`: circuit 1 (acc 0) collects the top chambers
+    /// ft, rt, circuit 2 the bottom ones.
+    #[inline(always)]
+    fn accumulator(&self, acc: usize, hs: &[Lanes<W>], dh: &mut [Lanes<W>]) {
+        let p_a = hs[P_A1 + acc];
+        let inflow = hs[Q_FT + acc] + hs[Q_FT + 2 + acc];
+        // n P_a / V_g with V_g = V_g0 (P_0/P_a)^(1/n).
+        let volume_ratio = self.gas_power.pow(p_a * self.inv_mean_pressure);
+        dh[P_A1 + acc] = self.gas_scale * p_a * volume_ratio * inflow;
     }
 
     /// The state each lane's model can be evaluated at (finite, chambers not emptied,
