@@ -4,6 +4,7 @@
 //! carrying the core's fields as attributes. Nothing here unwraps user input.
 
 use crate::error::KdsError;
+use crate::model::kernel::Constants;
 use crate::model::{Model, INPUT_NAMES};
 use crate::params::{invalid_parameter, ParamSpec, Params, Suspension, PARAMETERS};
 use nalgebra::DMatrix;
@@ -245,6 +246,15 @@ type ModelReduction<'py> = (Bound<'py, PyAny>, (&'static str, Bound<'py, PyDict>
 #[pyclass(name = "Model", module = "kds._core", frozen)]
 pub struct PyModel {
     pub(crate) inner: Model,
+    /// The RHS's constants, built once: their gas-law tables cost more than an evaluation.
+    kernel: Constants<1>,
+}
+
+impl PyModel {
+    pub(crate) fn of(inner: Model) -> Self {
+        let kernel = Constants::new([&inner]);
+        PyModel { inner, kernel }
+    }
 }
 
 #[pymethods]
@@ -266,7 +276,7 @@ impl PyModel {
             values.set(&name, value).map_err(to_pyerr)?;
         }
         let inner = Model::new(suspension, values).map_err(to_pyerr)?;
-        Ok(PyModel { inner })
+        Ok(PyModel::of(inner))
     }
 
     /// Pickle (and `copy.deepcopy`) as the constructor's arguments: the parameters set.
@@ -347,7 +357,7 @@ impl PyModel {
         self.inner.check_state(x).map_err(to_pyerr)?;
         self.inner.check_input(u).map_err(to_pyerr)?;
         let mut dx = vec![0.0; x.len()];
-        self.inner.rhs(x, u, &mut dx);
+        self.kernel.rhs_slices(self.inner.suspension, x, u, &mut dx);
         Ok(PyArray1::from_vec(py, dx))
     }
 

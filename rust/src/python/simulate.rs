@@ -549,9 +549,7 @@ impl PyTrajectory {
         let tr = &this.inner;
         let model = Bound::new(
             py,
-            PyModel {
-                inner: this.model.clone(),
-            },
+            PyModel::of(this.model.clone()),
         )?;
         let energy = match &tr.energy {
             Some(e) => Some((
