@@ -547,10 +547,7 @@ impl PyTrajectory {
         let py = slf.py();
         let this = slf.get();
         let tr = &this.inner;
-        let model = Bound::new(
-            py,
-            PyModel::of(this.model.clone()),
-        )?;
+        let model = Bound::new(py, PyModel::of(this.model.clone()))?;
         let energy = match &tr.energy {
             Some(e) => Some((
                 PyArray1::from_slice(py, &e.stored),
