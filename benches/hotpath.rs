@@ -2,6 +2,8 @@
 //! fishhook on the nonlinear VKDS, RK4 dt = 1e-4 s (80 000 steps), samples every 1 ms.
 //!
 //! `cargo bench --bench hotpath [-- REPEATS]` prints min and median ns/step and the peak roll;
+//! `-- batch` times 64 runs through `simulate_many` on 1 and 2 threads against the runs alone,
+//! `-- batch-only` the batch on one thread without them (for `perf stat -e task-clock`);
 //! `valgrind --tool=callgrind target/release/deps/hotpath-* 1` counts one run's instructions.
 use kds::integrate::{simulate, Dynamics, Method, SimOptions};
 use kds::signal::InputSignal;
@@ -32,7 +34,7 @@ fn fishhook(model: &Model) -> InputSignal {
 
 /// 64 fishhooks of VKDS designs (P_0, V_p, K_h_f varied) through `simulate_many`, against
 /// the same runs one at a time: time per run and the largest difference.
-fn batch(repeats: usize, threads: usize, count: usize) {
+fn batch(repeats: usize, threads: usize, count: usize, compare: bool) {
     let designs: Vec<Model> = (0..count)
         .map(|k| {
             let mut p = Params::paper();
@@ -62,7 +64,7 @@ fn batch(repeats: usize, threads: usize, count: usize) {
     }
     times.sort_by(f64::total_cmp);
     let mut worst = 0.0f64;
-    for ((model, input, opts), result) in jobs.iter().zip(&results) {
+    for ((model, input, opts), result) in jobs.iter().zip(&results).filter(|_| compare) {
         let alone = simulate(model, input, opts).expect("runs");
         let together = result.as_ref().expect("runs");
         for (a, b) in alone.states.iter().zip(&together.states) {
@@ -82,13 +84,18 @@ fn main() {
     let repeats: usize = args.iter().find_map(|a| a.parse().ok()).unwrap_or(20);
     if args.iter().any(|a| a == "batch") {
         for threads in [1, 2] {
-            batch(repeats.min(5), threads, 64);
+            batch(repeats.min(5), threads, 64, true);
         }
+        return;
+    }
+    if args.iter().any(|a| a == "batch-only") {
+        // The batch alone on one thread (for `perf stat -e task-clock`: CPU time, not wall).
+        batch(repeats.min(5), 1, 64, false);
         return;
     }
     if args.iter().any(|a| a == "batch4") {
         // Four runs, one lane group, one thread: small enough for callgrind.
-        batch(1, 1, 4);
+        batch(1, 1, 4, true);
         return;
     }
     let model = Model::new(Suspension::Kds, Params::paper()).expect("paper preset is valid");
