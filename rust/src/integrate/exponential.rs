@@ -34,11 +34,11 @@ use nalgebra::DMatrix;
 /// the paper's fishhook (see `benches/bench_integrators.py`).
 pub const DEFAULT_EXPONENTIAL_DT: f64 = 5e-3;
 
-/// Distinct step lengths whose φ-functions are kept, and sample offsets per step length (a
-/// run with regular inputs needs two or three lengths and dt / sample_dt offsets; an
-/// irregular series would otherwise grow the cache without bound).
+/// Distinct step lengths, and distinct offsets between consecutive output samples, whose
+/// φ-functions are kept (a run with regular inputs needs two or three step lengths and one or
+/// two offsets; an irregular series would otherwise grow the caches without bound).
 const CACHE: usize = 16;
-const DENSE_CACHE: usize = 256;
+const DENSE_CACHE: usize = 64;
 
 /// A column-major `rows × cols` matrix, for `out += M v` as axpy loops that vectorize.
 #[derive(Clone)]
@@ -247,35 +247,44 @@ impl Linearization {
     }
 }
 
-/// The dense output at `offset` inside a step of length h: ETDRK4's continuous extension
-/// (the weights φ_k(hA) become θ^{k−1} φ_k(θhA), θ = offset/h: order 3, the classical RK4
-/// interpolant where A = 0), the input again exact.
+/// The dense output `s` after a point τ inside a step. ETDRK4's continuous extension (the
+/// weights φ_k(hA) become θ^{k−1} φ_k(θhA), θ = τ/h: order 3, the classical RK4 interpolant
+/// where A = 0) is the exact solution of ẏ = A y + B u(τ) + E p(τ) over the step, where u is
+/// the step's linear input, E puts the nonlinear rows in place and p is the quadratic in τ
+/// fitted to the stages (see [`Stepper::fit_remainder`]). So a state at τ + s follows from the
+/// state at τ (y(τ + s) = e^{sA} y(τ) + Σ_k s^k φ_k(sA) g^{(k−1)}(τ), g = B u + E p): samples
+/// evenly spaced by `s` share one set of these matrices whatever the step length or their
+/// place in the step, so a run sampled every 1 ms computes the φ-functions once, not once per
+/// sample offset.
 struct DenseMatrices {
     offset: f64,
-    e: ColMajor,
-    u: ColMajor,
-    rate: ColMajor,
-    w1: ColMajor,
-    w2: ColMajor,
-    w4: ColMajor,
+    /// [e^{sA} | s φ₁(sA) B | s² φ₂(sA) B | s φ₁(sA) E | s² φ₂(sA) E | s³ φ₃(sA) E], applied
+    /// to [y(τ); u(τ); u̇; p(τ); p′(τ); p″] in one pass.
+    m: ColMajor,
 }
 
 impl DenseMatrices {
-    fn new(lin: &Linearization, h: f64, offset: f64) -> Result<Self> {
+    fn new(lin: &Linearization, offset: f64) -> Result<Self> {
         let (phi, _) = phi_functions(&lin.a, offset, 3)?;
-        let th = offset / h;
-        let w1 = &phi[1] - 3.0 * th * &phi[2] + 4.0 * th * th * &phi[3];
-        let w2 = 2.0 * th * &phi[2] - 4.0 * th * th * &phi[3];
-        let w4 = 4.0 * th * th * &phi[3] - th * &phi[2];
-        let rows = &lin.rows;
+        let n = lin.n;
+        let on_rows =
+            |k: usize| DMatrix::from_fn(n, lin.rows.len(), |i, j| phi[k][(i, lin.rows[j])]);
+        let s = offset;
+        let blocks = [
+            (phi[0].clone(), 1.0),
+            (&phi[1] * &lin.b, s),
+            (&phi[2] * &lin.b, s * s),
+            (on_rows(1), s),
+            (on_rows(2), s * s),
+            (on_rows(3), s * s * s),
+        ];
+        let mut data = Vec::with_capacity(n * (n + 2 * N_INPUTS + 3 * lin.rows.len()));
+        for (block, scale) in &blocks {
+            data.extend(block.iter().map(|v| scale * v));
+        }
         Ok(DenseMatrices {
             offset,
-            e: ColMajor::all(&phi[0], 1.0),
-            u: ColMajor::all(&(&phi[1] * &lin.b), offset),
-            rate: ColMajor::all(&(&phi[2] * &lin.b), offset * offset),
-            w1: ColMajor::columns(&w1, rows, offset),
-            w2: ColMajor::columns(&w2, rows, offset),
-            w4: ColMajor::columns(&w4, rows, offset),
+            m: ColMajor { rows: n, data },
         })
     }
 }
@@ -302,20 +311,21 @@ fn cached<T>(
     Ok(cache.len() - 1)
 }
 
-/// The ETDRK4 stepper: the system, its linearization, the matrices of each step length, and
-/// the last step (start, input, stages) for the dense output.
+/// The ETDRK4 stepper: the system, its linearization, the matrices of each step length and
+/// of each sample spacing, and the last step (start, input, remainder) for the dense output.
 struct Stepper<'s, S: System> {
     sys: &'s S,
     lin: Linearization,
-    cache: Vec<(StepMatrices, Vec<DenseMatrices>)>,
+    cache: Vec<StepMatrices>,
+    dense: Vec<DenseMatrices>,
     evals: usize,
-    /// The last step: its matrices, start deviation y₀, input u₀ and rate, and N at the
-    /// four stages.
+    /// The last step: its matrices, input u₀ and rate, and N at the four stages.
     key: usize,
-    y0: [f64; BUF],
     u0: [f64; N_INPUTS],
     rate: [f64; N_INPUTS],
     stages: [[f64; BUF]; 4],
+    /// The remainder over the last step as p(τ) = c₀ + c₁ τ + c₂ τ²/2 (nonlinear rows).
+    poly: [[f64; BUF]; 3],
 }
 
 impl<'s, S: System> Stepper<'s, S> {
@@ -324,12 +334,13 @@ impl<'s, S: System> Stepper<'s, S> {
             sys,
             lin,
             cache: Vec::new(),
+            dense: Vec::new(),
             evals: 0,
             key: 0,
-            y0: [0.0; BUF],
             u0: [0.0; N_INPUTS],
             rate: [0.0; N_INPUTS],
             stages: [[0.0; BUF]; 4],
+            poly: [[0.0; BUF]; 3],
         }
     }
 
@@ -366,19 +377,18 @@ impl<'s, S: System> Stepper<'s, S> {
             &mut self.cache,
             CACHE,
             h,
-            |m| m.0.h,
-            || Ok((StepMatrices::new(lin, h)?, Vec::new())),
+            |m| m.h,
+            || StepMatrices::new(lin, h),
         )?;
         let (n, r) = (self.lin.n, self.lin.rows.len());
-        let h = self.cache[self.key].0.h;
-        self.y0 = *y;
+        let h = self.cache[self.key].h;
         self.u0 = *u0;
         self.rate = *rate;
         let um: [f64; N_INPUTS] = std::array::from_fn(|k| u0[k] + 0.5 * h * rate[k]);
         let u1: [f64; N_INPUTS] = std::array::from_fn(|k| u0[k] + h * rate[k]);
         self.remainder(y, u0, x, 0);
         // e^{hA/2} y plus the exact input over the first half: shared by stages a and b.
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let mut base = [0.0; BUF];
         m.e_half.mul_add(&y[..], &mut base);
         m.half_u.mul_add(u0, &mut base);
@@ -386,11 +396,11 @@ impl<'s, S: System> Stepper<'s, S> {
         let mut a = base;
         m.q1.mul_add(&self.stages[0], &mut a);
         self.remainder(&a, &um, x, 1);
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let mut b = base;
         m.q1.mul_add(&self.stages[1], &mut b);
         self.remainder(&b, &um, x, 2);
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let [na, _, nc, _] = &self.stages;
         let mut c = [0.0; BUF];
         m.e_half.mul_add(&a[..], &mut c);
@@ -402,7 +412,7 @@ impl<'s, S: System> Stepper<'s, S> {
         }
         m.q1.mul_add(&mix, &mut c);
         self.remainder(&c, &u1, x, 3);
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let [na, nb, nc, nd] = &self.stages;
         let mut next = [0.0; BUF];
         m.e_full.mul_add(&y[..], &mut next);
@@ -418,39 +428,54 @@ impl<'s, S: System> Stepper<'s, S> {
         for i in 0..n {
             x[i] = self.lin.x_eq[i] + y[i];
         }
+        self.fit_remainder(h);
         Ok(())
     }
 
-    /// The absolute state `offset` after the start of the last step (dense output).
-    fn dense(&mut self, offset: f64) -> Result<[f64; BUF]> {
-        let (lin, key) = (&self.lin, self.key);
-        let (step, dense) = &mut self.cache[key];
-        let h = step.h;
-        let k = cached(
-            dense,
-            DENSE_CACHE,
-            offset,
-            |d| d.offset,
-            || DenseMatrices::new(lin, h, offset),
-        )?;
-        let d = &dense[k];
+    /// The quadratic p(τ) = c₀ + c₁ τ + c₂ τ²/2 whose exact integration with the linear part
+    /// is the ETDRK4 step: h φ₁ c₀ + h² φ₂ c₁ + h³ φ₃ c₂ equals the step's weights
+    /// h (φ₁ − 3φ₂ + 4φ₃) N_a + 2h (φ₂ − 2φ₃)(N_b + N_c) + h (4φ₃ − φ₂) N_d.
+    fn fit_remainder(&mut self, h: f64) {
         let [na, nb, nc, nd] = &self.stages;
-        let mut y = [0.0; BUF];
-        d.e.mul_add(&self.y0[..], &mut y);
-        d.u.mul_add(&self.u0, &mut y);
-        d.rate.mul_add(&self.rate, &mut y);
-        d.w1.mul_add(na, &mut y);
-        let mut mix = [0.0; BUF];
-        for k in 0..lin.rows.len() {
-            mix[k] = nb[k] + nc[k];
+        let [c0, c1, c2] = &mut self.poly;
+        let (inv_h, inv_h2) = (1.0 / h, 1.0 / (h * h));
+        for k in 0..self.lin.rows.len() {
+            let mid = nb[k] + nc[k];
+            c0[k] = na[k];
+            c1[k] = (2.0 * mid - 3.0 * na[k] - nd[k]) * inv_h;
+            c2[k] = 4.0 * (na[k] - mid + nd[k]) * inv_h2;
         }
-        d.w2.mul_add(&mix, &mut y);
-        d.w4.mul_add(nd, &mut y);
-        let mut x = [0.0; BUF];
-        for i in 0..lin.n {
-            x[i] = lin.x_eq[i] + y[i];
+    }
+
+    /// The deviation y(τ₁) at τ₁ inside the last step (dense output), from the deviation
+    /// `y` at an earlier τ of the same step (its start, or the previous sample).
+    fn dense(&mut self, tau: f64, y: &[f64; BUF], tau1: f64) -> Result<[f64; BUF]> {
+        let lin = &self.lin;
+        let k = cached(
+            &mut self.dense,
+            DENSE_CACHE,
+            tau1 - tau,
+            |d| d.offset,
+            || DenseMatrices::new(lin, tau1 - tau),
+        )?;
+        let (n, r) = (lin.n, lin.rows.len());
+        // [y(τ); u(τ); u̇; p(τ); p′(τ); p″], the vector the dense matrices act on.
+        let mut v = [0.0; 4 * BUF + 2 * N_INPUTS];
+        v[..n].copy_from_slice(&y[..n]);
+        for c in 0..N_INPUTS {
+            v[n + c] = self.u0[c] + tau * self.rate[c];
+            v[n + N_INPUTS + c] = self.rate[c];
         }
-        Ok(x)
+        let [c0, c1, c2] = &self.poly;
+        let at = n + 2 * N_INPUTS;
+        for j in 0..r {
+            v[at + j] = c0[j] + tau * (c1[j] + 0.5 * tau * c2[j]);
+            v[at + r + j] = c1[j] + tau * c2[j];
+            v[at + 2 * r + j] = c2[j];
+        }
+        let mut out = [0.0; BUF];
+        self.dense[k].m.mul_add(&v, &mut out);
+        Ok(out)
     }
 }
 
@@ -498,6 +523,7 @@ pub(crate) fn exponential_run<S: System>(
     for i in 0..n {
         y[i] = x[i] - lin.x_eq[i];
     }
+    let x_eq = lin.x_eq;
     let mut st = Stepper::new(sys, lin);
     let mut stats = Stats {
         dt_min: f64::INFINITY,
@@ -521,6 +547,8 @@ pub(crate) fn exponential_run<S: System>(
         // No input sample lies inside (t, t1): the segment holding t is linear up to t1.
         cursor.seek(t);
         let (u0, rate) = (cursor.value(t), cursor.rate());
+        // Dense output continues from the step's start, then from each sample in it.
+        let mut anchor = (0.0, y);
         st.step(len, &mut y, &u0, &rate, x)?;
         if !sys.healthy(&x[..]) {
             return Err(integration_error(t1, len, sys.diagnose(&x[..])));
@@ -533,7 +561,13 @@ pub(crate) fn exponential_run<S: System>(
             if (t1 - ts).abs() <= tol {
                 rec.record(sys, ts, &x[..], &mut out_cursor);
             } else {
-                let xs = st.dense(ts - t)?;
+                let tau = ts - t;
+                let ys = st.dense(anchor.0, &anchor.1, tau)?;
+                anchor = (tau, ys);
+                let mut xs = [0.0; BUF];
+                for i in 0..n {
+                    xs[i] = x_eq[i] + ys[i];
+                }
                 if !sys.healthy(&xs[..]) {
                     return Err(integration_error(ts, len, sys.diagnose(&xs[..])));
                 }
