@@ -17,8 +17,9 @@
 //! nonlinear is picked up, not silently dropped.
 //!
 //! Steps are of length `h` except where they end early at a sample of the input or at t_end;
-//! output samples inside a step come from the method's dense output. The φ-functions of each
-//! distinct step length (and sample offset) are computed once and kept.
+//! output samples inside a step come from the method's dense output, each from the one before
+//! it ([`DenseMatrices`]). The φ-functions of each distinct step length and sample spacing are
+//! computed once and kept; matrix–vector products run in AVX2 registers where there are any.
 
 use super::recorder::Recorder;
 use super::system::{System, BUF};
@@ -63,9 +64,29 @@ impl ColMajor {
         Self::columns(m, &cols, scale)
     }
 
-    /// out[..rows] += M v (v has one entry per column).
+    /// out[..rows] += M v (v has one entry per column), in AVX2 registers where the
+    /// processor has them: the same IEEE operations in the same order either way (no fused
+    /// multiply–add), so the result does not depend on the machine.
     #[inline(always)]
     fn mul_add(&self, v: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor supports AVX2 (checked just above).
+                return unsafe { self.mul_add_avx2(v, out) };
+            }
+        }
+        self.mul_add_any(v, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn mul_add_avx2(&self, v: &[f64], out: &mut [f64]) {
+        self.mul_add_any(v, out)
+    }
+
+    #[inline(always)]
+    fn mul_add_any(&self, v: &[f64], out: &mut [f64]) {
         let rows = self.rows;
         if rows == 0 {
             return;
@@ -326,7 +347,13 @@ struct Stepper<'s, S: System> {
     stages: [[f64; BUF]; 4],
     /// The remainder over the last step as p(τ) = c₀ + c₁ τ + c₂ τ²/2 (nonlinear rows).
     poly: [[f64; BUF]; 3],
+    /// The vector the dense matrices act on (every entry used is written before it is read,
+    /// so it is kept, not zeroed, between samples).
+    dense_in: [f64; DENSE_IN],
 }
+
+/// Room for [y; u; u̇; p; p′; p″] of [`DenseMatrices`].
+const DENSE_IN: usize = 4 * BUF + 2 * N_INPUTS;
 
 impl<'s, S: System> Stepper<'s, S> {
     fn new(sys: &'s S, lin: Linearization) -> Self {
@@ -341,6 +368,7 @@ impl<'s, S: System> Stepper<'s, S> {
             rate: [0.0; N_INPUTS],
             stages: [[0.0; BUF]; 4],
             poly: [[0.0; BUF]; 3],
+            dense_in: [0.0; DENSE_IN],
         }
     }
 
@@ -460,7 +488,7 @@ impl<'s, S: System> Stepper<'s, S> {
         )?;
         let (n, r) = (lin.n, lin.rows.len());
         // [y(τ); u(τ); u̇; p(τ); p′(τ); p″], the vector the dense matrices act on.
-        let mut v = [0.0; 4 * BUF + 2 * N_INPUTS];
+        let v = &mut self.dense_in;
         v[..n].copy_from_slice(&y[..n]);
         for c in 0..N_INPUTS {
             v[n + c] = self.u0[c] + tau * self.rate[c];
@@ -474,7 +502,7 @@ impl<'s, S: System> Stepper<'s, S> {
             v[at + 2 * r + j] = c2[j];
         }
         let mut out = [0.0; BUF];
-        self.dense[k].m.mul_add(&v, &mut out);
+        self.dense[k].m.mul_add(&v[..], &mut out);
         Ok(out)
     }
 }
@@ -679,6 +707,43 @@ mod tests {
             let err = (last(&e) - want).abs() / want.abs();
             println!("{dt} {err:e}");
             assert!(err < tolerance, "dt {dt}: {:e} vs {want:e}", last(&e));
+        }
+    }
+
+    #[test]
+    fn the_dense_output_continued_sample_to_sample_ends_on_the_step() {
+        // The dense output is the exact solution with the fitted quadratic remainder, so
+        // chaining it over a whole step, in unequal pieces, lands on the ETDRK4 step itself
+        // (up to rounding); a wrong fit of p(τ) would miss by the size of N's contribution.
+        let m = vkds();
+        let sys = Nonlinear::new(&m, false);
+        let lin = Linearization::new(&sys, &m);
+        let n = lin.n;
+        let mut y = [0.0; BUF];
+        // A kicked, stroked state: the remainder is far from zero.
+        y[m.hydraulic_offset()] = 3e5;
+        y[11 + crate::model::BETA] = 2.0;
+        y[crate::model::BETA] = 0.02;
+        let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0, 0.1, 0.0, 0.0, 1e4]);
+        let h = 0.02;
+        let mut st = Stepper::new(&sys, lin);
+        let start = y;
+        let mut x = [0.0; BUF];
+        st.step(h, &mut y, &u0, &rate, &mut x).unwrap();
+        let size = (0..n).map(|i| (y[i] - start[i]).abs()).fold(0.0, f64::max);
+        let (mut tau, mut chained) = (0.0, start);
+        for tau1 in [0.003, 0.004, 0.011, 0.02] {
+            chained = st.dense(tau, &chained, tau1).unwrap();
+            tau = tau1;
+        }
+        for i in 0..n {
+            let scale = y[i].abs().max(start[i].abs()).max(1e-12 * size);
+            assert!(
+                (chained[i] - y[i]).abs() <= 1e-9 * scale,
+                "state {i}: chained {:e}, step {:e}",
+                chained[i],
+                y[i]
+            );
         }
     }
 
