@@ -9,10 +9,14 @@ relative error, the steps taken. Not a test: run it by hand::
 
     python benches/bench_integrators.py [--repeat 5] [--sample-dt 0.001]
 
-Every method records the same samples (``--sample-dt``), and the error is measured on them, so
-output density costs each method the same. Other baselines (Numba, SciPy) are rows of the same
-:class:`Table`: give :meth:`Table.add` a callable that returns the case's quantity
-(:attr:`Case.quantity` of a result, or the same number computed from another solver's samples).
+Every method records the same samples (``--sample-dt``), and the error is measured on them.
+The time of a row is the run itself (the call that integrates and records the samples); the
+case's quantity is read from the result after the timing, because deriving the channels of the
+samples (``result["roll"]`` derives all of them) is the same work for every method at the same
+samples — its time is the row's ``read ms``. Other baselines (Numba, SciPy) are rows of the
+same :class:`Table`: give :meth:`Table.add` a callable that runs the solver and one that reads
+the case's quantity and the steps from what it returned (:attr:`Case.quantity` of a result, or
+the same number computed from another solver's samples).
 """
 
 from __future__ import annotations
@@ -23,12 +27,15 @@ import statistics
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
 import kds
 from kds import road, scenarios
 from kds.simulation import SimResult
+
+Result = TypeVar("Result")
 
 #: The reference steps of the Richardson extrapolation (s).
 REFERENCE_DT = (5e-5, 2.5e-5)
@@ -76,6 +83,8 @@ class Row:
     value: float
     error: float
     steps: int
+    #: Time to read the quantity from the result (s), not in ``times``.
+    read: float
 
 
 @dataclass
@@ -90,37 +99,43 @@ class Table:
         case: Case,
         solver: str,
         setting: str,
-        run: Callable[[], tuple[float, int]],
+        run: Callable[[], Result],
+        read: Callable[[Result], tuple[float, int]],
     ) -> Row:
-        """Time ``run`` (returns the case's quantity and the steps taken) ``repeat`` times
-        after one warm-up, and add its row."""
-        value, steps = run()
+        """Time ``run`` ``repeat`` times after one warm-up, then ``read`` the case's quantity
+        and the steps taken from its result (timed once, apart), and add the row."""
+        result = run()
         times = []
         for _ in range(self.repeat):
             t0 = time.perf_counter()
-            value, steps = run()
+            result = run()
             times.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        value, steps = read(result)
+        read_time = time.perf_counter() - t0
         error = abs(value - case.reference) / abs(case.reference)
-        row = Row(case.name, solver, setting, times, value, error, steps)
+        row = Row(case.name, solver, setting, times, value, error, steps, read_time)
         self.rows.append(row)
         return row
 
     def add_kds(self, case: Case, method: str, setting: str, **options: float) -> Row:
         """A row of a kds method on ``case``."""
 
-        def run() -> tuple[float, int]:
-            result = case.simulate(method, **options)
+        def read(result: SimResult) -> tuple[float, int]:
             return case.of(result), int(result.stats["steps"])
 
-        return self.add(case, f"kds {method}", setting, run)
+        return self.add(
+            case, f"kds {method}", setting, lambda: case.simulate(method, **options), read
+        )
 
     def print(self) -> None:
         head = f"{'case':<22} {'solver':<17} {'setting':<14} {'min ms':>9} {'median':>9}"
-        print(head + f" {'rel. error':>10} {'steps':>8}")
+        print(head + f" {'rel. error':>10} {'steps':>8} {'read ms':>8}")
         for r in self.rows:
             print(
                 f"{r.case:<22} {r.solver:<17} {r.setting:<14} {min(r.times) * 1e3:9.2f} "
-                f"{statistics.median(r.times) * 1e3:9.2f} {r.error:10.1e} {r.steps:8d}"
+                f"{statistics.median(r.times) * 1e3:9.2f} {r.error:10.1e} {r.steps:8d} "
+                f"{r.read * 1e3:8.2f}"
             )
 
     def speedup(self, case: str, tolerance: float, baseline: str, candidate: str) -> None:

@@ -154,6 +154,9 @@ class SimResult:
         The RK4 stability limit checked before a fixed-step run.
     trajectory : kds._core.Trajectory
         The core's record of the run.
+    options : kds._core.SimOptions or None
+        The options the core ran with, every default resolved (``dt``, ``sample_dt``): two runs
+        with equal options and inputs took the same path through the core.
     vehicle, scenario, method, dynamics
         What was run.
     """
@@ -165,12 +168,14 @@ class SimResult:
         method: str,
         dynamics: str,
         trajectory: _core.Trajectory,
+        options: _core.SimOptions | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
         self.method = method
         self.dynamics = dynamics
         self.trajectory = trajectory
+        self.options = options
         self.t: _F64 = trajectory.t
         # The run's own read-only arrays (moved, not copied, out of the core).
         self.states: _F64 = trajectory.states
@@ -421,7 +426,7 @@ def simulate(
     _reserve_trajectories("trajectory samples", [(vehicle, end)], options)
     times, values = scenario.inputs(vehicle, end, dt=_reads_inputs_at(method, step))
     trajectory = _core.simulate_one(vehicle.core, times, values, options)
-    return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory))
+    return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory, options))
 
 
 def simulate_batch(
@@ -485,7 +490,7 @@ def simulate_batch(
             index, exc = run
             exc.add_note(f"in simulate_batch job {index} ({vehicle!r}, {scenario})")
             raise exc
-        results.append(_emit(SimResult(vehicle, scenario, method, dynamics, run)))
+        results.append(_emit(SimResult(vehicle, scenario, method, dynamics, run, options)))
     return results
 
 
