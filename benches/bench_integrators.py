@@ -204,7 +204,7 @@ def main() -> None:
             table.add_kds(case, "rk4", f"dt={dt:g}", dt=dt)
         for rtol in (1e-4, 1e-6, 1e-8):
             table.add_kds(case, "adaptive", f"rtol={rtol:g}", rtol=rtol)
-        for dt in (2e-2, 1e-2, 5e-3, 2e-3, 1e-3):
+        for dt in (4e-2, 2.5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3):
             table.add_kds(case, "exponential", f"dt={dt:g}", dt=dt)
     print(
         f"(host: {os.cpu_count()} logical CPUs, load average {os.getloadavg()[0]:.1f}; "

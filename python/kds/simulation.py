@@ -19,9 +19,11 @@ The integration runs in the Rust core (``kds._core``), the GIL released:
   piecewise-linear input integrated exactly (matrix exponential and φ-functions), only the
   small nonlinear remainder by the Runge–Kutta stages, so the step is set by the mechanical
   time scale, not the RK4 stability limit. Steps of ``dt`` (default
-  ``DEFAULT_EXPONENTIAL_DT`` = 5 ms), ended early at every output sample and every sample of
-  the input (none is stepped over). About 1e-8 relative error in the fishhook's peak roll at
-  5 ms (``benches/bench_integrators.py``). ``dynamics="nonlinear"`` only.
+  ``DEFAULT_EXPONENTIAL_DT`` = 5 ms), ended early at every sample of the input (none is
+  stepped over); output samples inside a step come from its dense output (the exact solution
+  with the step's remainder fitted by a quadratic, order 3). About 1e-8 relative error in the
+  fishhook's peak roll at 5 ms (``benches/bench_integrators.py``). ``dynamics="nonlinear"``
+  only.
 
 Every run reports NaN/Inf, an emptied chamber, a non-positive pressure or a collapsed step
 with the time and the cause; a nonlinear VKDS run in which an accumulator falls below its
@@ -385,8 +387,8 @@ def simulate(
     dt : float, optional
         Step (s) of ``rk4`` (default: :func:`default_dt`, 1e-4 s for the paper VKDS) and
         ``exact`` (default ``sample_dt``); the first step guess of ``adaptive``; the longest
-        step of ``exponential`` (default 5e-3 s; steps also end at every output and input
-        sample).
+        step of ``exponential`` (default 5e-3 s; steps also end at every input sample, output
+        samples inside a step come from its dense output).
     method : {"rk4", "adaptive", "exact", "exponential"}
     dynamics : {"nonlinear", "linear"}
         The equations integrated: MODEL.md's nonlinear model, or its linearization about
