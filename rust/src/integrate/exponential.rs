@@ -87,6 +87,37 @@ impl ColMajor {
 
     #[inline(always)]
     fn mul_add_any(&self, v: &[f64], out: &mut [f64]) {
+        // The sizes that occur — the VCS and VKDS states (14, 32), each with the four work
+        // quadratures (18, 36), and the VKDS's nonlinear rows (10, 14) — get the sum held in
+        // registers across all columns; any other size the column-blocked loop.
+        match self.rows {
+            10 => self.mul_add_fixed::<10>(v, out),
+            14 => self.mul_add_fixed::<14>(v, out),
+            18 => self.mul_add_fixed::<18>(v, out),
+            32 => self.mul_add_fixed::<32>(v, out),
+            36 => self.mul_add_fixed::<36>(v, out),
+            _ => self.mul_add_blocked(v, out),
+        }
+    }
+
+    /// `mul_add` for `R` rows: out[i] + Σ_j M[i, j] v[j], summed column by column in
+    /// registers (one load and store of `out` in all).
+    #[inline(always)]
+    fn mul_add_fixed<const R: usize>(&self, v: &[f64], out: &mut [f64]) {
+        let Some(out) = out.first_chunk_mut::<R>() else {
+            return self.mul_add_blocked(v, out);
+        };
+        let mut acc = *out;
+        for (col, &vj) in self.data.chunks_exact(R).zip(v) {
+            for i in 0..R {
+                acc[i] += col[i] * vj;
+            }
+        }
+        *out = acc;
+    }
+
+    #[inline(always)]
+    fn mul_add_blocked(&self, v: &[f64], out: &mut [f64]) {
         let rows = self.rows;
         if rows == 0 {
             return;
@@ -475,9 +506,9 @@ impl<'s, S: System> Stepper<'s, S> {
         }
     }
 
-    /// The deviation y(τ₁) at τ₁ inside the last step (dense output), from the deviation
-    /// `y` at an earlier τ of the same step (its start, or the previous sample).
-    fn dense(&mut self, tau: f64, y: &[f64; BUF], tau1: f64) -> Result<[f64; BUF]> {
+    /// The deviation `y` at τ (an earlier point of the last step: its start, or the previous
+    /// sample) becomes the deviation at τ₁ inside the same step (dense output).
+    fn dense(&mut self, tau: f64, y: &mut [f64; BUF], tau1: f64) -> Result<()> {
         let lin = &self.lin;
         let k = cached(
             &mut self.dense,
@@ -501,9 +532,9 @@ impl<'s, S: System> Stepper<'s, S> {
             v[at + r + j] = c1[j] + tau * c2[j];
             v[at + 2 * r + j] = c2[j];
         }
-        let mut out = [0.0; BUF];
-        self.dense[k].m.mul_add(&v[..], &mut out);
-        Ok(out)
+        *y = [0.0; BUF];
+        self.dense[k].m.mul_add(&v[..], y);
+        Ok(())
     }
 }
 
@@ -552,6 +583,7 @@ pub(crate) fn exponential_run<S: System>(
         y[i] = x[i] - lin.x_eq[i];
     }
     let x_eq = lin.x_eq;
+    let mut xs = [0.0; BUF];
     let mut st = Stepper::new(sys, lin);
     let mut stats = Stats {
         dt_min: f64::INFINITY,
@@ -576,7 +608,7 @@ pub(crate) fn exponential_run<S: System>(
         cursor.seek(t);
         let (u0, rate) = (cursor.value(t), cursor.rate());
         // Dense output continues from the step's start, then from each sample in it.
-        let mut anchor = (0.0, y);
+        let (mut anchor_tau, mut anchor) = (0.0, y);
         st.step(len, &mut y, &u0, &rate, x)?;
         if !sys.healthy(&x[..]) {
             return Err(integration_error(t1, len, sys.diagnose(&x[..])));
@@ -590,11 +622,10 @@ pub(crate) fn exponential_run<S: System>(
                 rec.record(sys, ts, &x[..], &mut out_cursor);
             } else {
                 let tau = ts - t;
-                let ys = st.dense(anchor.0, &anchor.1, tau)?;
-                anchor = (tau, ys);
-                let mut xs = [0.0; BUF];
+                st.dense(anchor_tau, &mut anchor, tau)?;
+                anchor_tau = tau;
                 for i in 0..n {
-                    xs[i] = x_eq[i] + ys[i];
+                    xs[i] = x_eq[i] + anchor[i];
                 }
                 if !sys.healthy(&xs[..]) {
                     return Err(integration_error(ts, len, sys.diagnose(&xs[..])));
@@ -733,7 +764,7 @@ mod tests {
         let size = (0..n).map(|i| (y[i] - start[i]).abs()).fold(0.0, f64::max);
         let (mut tau, mut chained) = (0.0, start);
         for tau1 in [0.003, 0.004, 0.011, 0.02] {
-            chained = st.dense(tau, &chained, tau1).unwrap();
+            st.dense(tau, &mut chained, tau1).unwrap();
             tau = tau1;
         }
         for i in 0..n {
