@@ -26,7 +26,7 @@ use super::system::{System, BUF};
 use super::trajectory::{Stats, Trajectory};
 use super::{default_atol, integration_error, sample_times, Span};
 use crate::error::Result;
-use crate::linear::phi_functions;
+use crate::linear::{phi_functions, PhiSet};
 use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use nalgebra::DMatrix;
@@ -173,12 +173,17 @@ struct StepMatrices {
 impl StepMatrices {
     fn new(lin: &Linearization, h: f64) -> Result<Self> {
         let (full, half) = phi_functions(&lin.a, h, 3)?;
+        Ok(Self::of(lin, h, &full, &half))
+    }
+
+    /// From φ₀..φ₃ at hA (`full`) and at hA/2 (`half`).
+    fn of(lin: &Linearization, h: f64, full: &PhiSet, half: &PhiSet) -> Self {
         let rows = &lin.rows;
         let f1 = &full[1] - 3.0 * &full[2] + 4.0 * &full[3];
         let f2 = &full[2] - 2.0 * &full[3];
         let f3 = 4.0 * &full[3] - &full[2];
         let hh = 0.5 * h;
-        Ok(StepMatrices {
+        StepMatrices {
             h,
             e_full: ColMajor::all(&full[0], 1.0),
             e_half: ColMajor::all(&half[0], 1.0),
@@ -190,7 +195,7 @@ impl StepMatrices {
             half_rate: ColMajor::all(&(&half[2] * &lin.b), hh * hh),
             full_u: ColMajor::all(&(&full[1] * &lin.b), h),
             full_rate: ColMajor::all(&(&full[2] * &lin.b), h * h),
-        })
+        }
     }
 }
 
@@ -318,6 +323,11 @@ struct DenseMatrices {
 impl DenseMatrices {
     fn new(lin: &Linearization, offset: f64) -> Result<Self> {
         let (phi, _) = phi_functions(&lin.a, offset, 3)?;
+        Ok(Self::of(lin, offset, &phi))
+    }
+
+    /// From φ₀..φ₃ at sA, s = `offset`.
+    fn of(lin: &Linearization, offset: f64, phi: &PhiSet) -> Self {
         let n = lin.n;
         let on_rows =
             |k: usize| DMatrix::from_fn(n, lin.rows.len(), |i, j| phi[k][(i, lin.rows[j])]);
@@ -334,10 +344,70 @@ impl DenseMatrices {
         for (block, scale) in &blocks {
             data.extend(block.iter().map(|v| scale * v));
         }
-        Ok(DenseMatrices {
+        DenseMatrices {
             offset,
             m: ColMajor { rows: n, data },
-        })
+        }
+    }
+}
+
+/// The flow of ẏ = A y + polynomial forcing over a time t: [e^{tA}, t φ₁(tA), t² φ₂(tA),
+/// t³ φ₃(tA)], the first block row of exp(tW), W = [[A, I, 0, 0], [0, 0, I, 0], [0, 0, 0, I],
+/// [0, 0, 0, 0]]. exp((a + b)W) = exp(aW) exp(bW) composes two flows with four products, so
+/// the sets of a step and of the samples in it, whole multiples of one short time, come from
+/// one φ-function evaluation (a product's rounding does not depend on the scaling of the
+/// states, so no balancing is needed here).
+#[derive(Clone)]
+struct Flow {
+    t: f64,
+    p: [DMatrix<f64>; 4],
+}
+
+impl Flow {
+    fn new(phi: &PhiSet, t: f64) -> Self {
+        Flow {
+            t,
+            p: std::array::from_fn(|k| &phi[k] * t.powi(k as i32)),
+        }
+    }
+
+    /// The flow over self.t, then b.t.
+    fn then(&self, b: &Flow) -> Flow {
+        let (pa, pb, s) = (&self.p, &b.p, b.t);
+        let e = &pa[0];
+        Flow {
+            t: self.t + s,
+            p: [
+                e * &pb[0],
+                e * &pb[1] + &pa[1],
+                e * &pb[2] + &pa[1] * s + &pa[2],
+                e * &pb[3] + &pa[1] * (0.5 * s * s) + &pa[2] * s + &pa[3],
+            ],
+        }
+    }
+
+    /// The flow over k t (k ≥ 1), by binary powering.
+    fn times(&self, mut k: usize) -> Flow {
+        let mut power = self.clone();
+        let mut total: Option<Flow> = None;
+        loop {
+            if k & 1 == 1 {
+                total = Some(match total {
+                    Some(f) => f.then(&power),
+                    None => power.clone(),
+                });
+            }
+            k >>= 1;
+            if k == 0 {
+                return total.unwrap_or(power);
+            }
+            power = power.then(&power);
+        }
+    }
+
+    /// φ₀..φ₃ at tA.
+    fn phi(&self) -> PhiSet {
+        (0..4).map(|k| &self.p[k] / self.t.powi(k as i32)).collect()
     }
 }
 
@@ -401,6 +471,33 @@ impl<'s, S: System> Stepper<'s, S> {
             poly: [[0.0; BUF]; 3],
             dense_in: [0.0; DENSE_IN],
         }
+    }
+
+    /// Fill the caches for steps of `h` with samples every `delta` inside them, when h is a
+    /// whole multiple m of delta (a regular run): one φ-function set at delta (m even) or
+    /// delta/2 (m odd), composed up to delta, h/2 and h, instead of one full evaluation for
+    /// the samples and one for the steps.
+    fn seed(&mut self, h: f64, delta: f64) -> Result<()> {
+        let m = (h / delta).round();
+        if !(2.0..=1e4).contains(&m) || (m * delta - h).abs() > 1e-9 * h {
+            return Ok(());
+        }
+        let m = m as usize;
+        let (base, k) = if m % 2 == 0 {
+            (delta, 1)
+        } else {
+            (0.5 * delta, 2)
+        };
+        let (phi, _) = phi_functions(&self.lin.a, base, 3)?;
+        let flow = Flow::new(&phi, base);
+        let sample = flow.times(k);
+        let half = flow.times(m * k / 2);
+        let full = half.then(&half);
+        self.dense
+            .push(DenseMatrices::of(&self.lin, delta, &sample.phi()));
+        self.cache
+            .push(StepMatrices::of(&self.lin, h, &full.phi(), &half.phi()));
+        Ok(())
     }
 
     /// N(y, u) on the nonlinear rows; `x` receives the absolute state x_eq + y.
@@ -585,6 +682,7 @@ pub(crate) fn exponential_run<S: System>(
     let x_eq = lin.x_eq;
     let mut xs = [0.0; BUF];
     let mut st = Stepper::new(sys, lin);
+    st.seed(h, span.sample_dt)?;
     let mut stats = Stats {
         dt_min: f64::INFINITY,
         ..Stats::default()
@@ -775,6 +873,23 @@ mod tests {
                 chained[i],
                 y[i]
             );
+        }
+    }
+
+    #[test]
+    fn composed_flows_are_the_phi_functions_of_the_sum() {
+        // 25 steps of 1 ms (binary powering: doublings and a sum) against one evaluation at
+        // 25 ms, normwise per φ_k (the stiff modes turn about 270 times in 25 ms).
+        let m = vkds();
+        let sys = Nonlinear::new(&m, false);
+        let lin = Linearization::new(&sys, &m);
+        let (base, _) = phi_functions(&lin.a, 1e-3, 3).unwrap();
+        let composed = Flow::new(&base, 1e-3).times(25);
+        assert!((composed.t - 0.025).abs() < 1e-15);
+        let (direct, _) = phi_functions(&lin.a, 0.025, 3).unwrap();
+        for (k, (c, d)) in composed.phi().iter().zip(&direct).enumerate() {
+            let err = (c - d).norm() / d.norm();
+            assert!(err < 1e-12, "phi_{k}: {err:e}");
         }
     }
 
