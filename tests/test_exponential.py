@@ -68,12 +68,16 @@ def test_a_finely_sampled_input_is_not_refused_for_a_long_step() -> None:
 
 def test_dense_output_matches_the_steps_it_interpolates() -> None:
     """Samples inside a step (dense output, order 3) against the same run sampled at step
-    ends only: equal where they coincide, and close to a fine run in between."""
+    ends only: equal where they coincide, and close to a fine run in between. Equal to
+    rounding, not bit for bit: the 1 ms run composes its step's φ-functions from those of the
+    1 ms spacing, the 10 ms run evaluates them at 10 ms (they agree to ~2e-14, and the states
+    after 800 steps to ~2e-12 of the roll)."""
     v = kds.Vehicle.paper()
     s = scenarios.fishhook()
     coarse = v.simulate(s, method="exponential", dt=0.01, sample_dt=0.01)
     dense = v.simulate(s, method="exponential", dt=0.01, sample_dt=0.001)
-    np.testing.assert_allclose(dense["roll"][::10], coarse["roll"], rtol=0, atol=1e-15)
+    peak = np.max(np.abs(coarse["roll"]))
+    np.testing.assert_allclose(dense["roll"][::10], coarse["roll"], rtol=0, atol=1e-11 * peak)
     fine = v.simulate(s, method="exponential", dt=0.001, sample_dt=0.001)
     scale = np.max(np.abs(fine["roll"]))
     np.testing.assert_allclose(dense["roll"], fine["roll"], atol=1e-6 * scale)
