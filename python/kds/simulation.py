@@ -163,6 +163,9 @@ class SimResult:
         What was run.
     """
 
+    #: Class default: a result pickled before results carried their options unpickles with None.
+    options: _core.SimOptions | None = None
+
     def __init__(
         self,
         vehicle: VehicleLike,
