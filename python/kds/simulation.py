@@ -19,9 +19,11 @@ The integration runs in the Rust core (``kds._core``), the GIL released:
   piecewise-linear input integrated exactly (matrix exponential and φ-functions), only the
   small nonlinear remainder by the Runge–Kutta stages, so the step is set by the mechanical
   time scale, not the RK4 stability limit. Steps of ``dt`` (default
-  ``DEFAULT_EXPONENTIAL_DT`` = 5 ms), ended early at every output sample and every sample of
-  the input (none is stepped over). About 1e-8 relative error in the fishhook's peak roll at
-  5 ms (``benches/bench_integrators.py``). ``dynamics="nonlinear"`` only.
+  ``DEFAULT_EXPONENTIAL_DT`` = 5 ms), ended early at every sample of the input (none is
+  stepped over); output samples inside a step come from its dense output (the exact solution
+  with the step's remainder fitted by a quadratic, order 3). About 1e-8 relative error in the
+  fishhook's peak roll at 5 ms (``benches/bench_integrators.py``). ``dynamics="nonlinear"``
+  only.
 
 Every run reports NaN/Inf, an emptied chamber, a non-positive pressure or a collapsed step
 with the time and the cause; a nonlinear VKDS run in which an accumulator falls below its
@@ -154,9 +156,15 @@ class SimResult:
         The RK4 stability limit checked before a fixed-step run.
     trajectory : kds._core.Trajectory
         The core's record of the run.
+    options : kds._core.SimOptions or None
+        The options the core ran with, every default resolved (``dt``, ``sample_dt``): two runs
+        with equal options and inputs took the same path through the core.
     vehicle, scenario, method, dynamics
         What was run.
     """
+
+    #: Class default: a result pickled before results carried their options unpickles with None.
+    options: _core.SimOptions | None = None
 
     def __init__(
         self,
@@ -165,12 +173,14 @@ class SimResult:
         method: str,
         dynamics: str,
         trajectory: _core.Trajectory,
+        options: _core.SimOptions | None = None,
     ) -> None:
         self.vehicle = vehicle
         self.scenario = scenario
         self.method = method
         self.dynamics = dynamics
         self.trajectory = trajectory
+        self.options = options
         self.t: _F64 = trajectory.t
         # The run's own read-only arrays (moved, not copied, out of the core).
         self.states: _F64 = trajectory.states
@@ -380,8 +390,8 @@ def simulate(
     dt : float, optional
         Step (s) of ``rk4`` (default: :func:`default_dt`, 1e-4 s for the paper VKDS) and
         ``exact`` (default ``sample_dt``); the first step guess of ``adaptive``; the longest
-        step of ``exponential`` (default 5e-3 s; steps also end at every output and input
-        sample).
+        step of ``exponential`` (default 5e-3 s; steps also end at every input sample, output
+        samples inside a step come from its dense output).
     method : {"rk4", "adaptive", "exact", "exponential"}
     dynamics : {"nonlinear", "linear"}
         The equations integrated: MODEL.md's nonlinear model, or its linearization about
@@ -421,7 +431,7 @@ def simulate(
     _reserve_trajectories("trajectory samples", [(vehicle, end)], options)
     times, values = scenario.inputs(vehicle, end, dt=_reads_inputs_at(method, step))
     trajectory = _core.simulate_one(vehicle.core, times, values, options)
-    return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory))
+    return _emit(SimResult(vehicle, scenario, method, dynamics, trajectory, options))
 
 
 def simulate_batch(
@@ -485,7 +495,7 @@ def simulate_batch(
             index, exc = run
             exc.add_note(f"in simulate_batch job {index} ({vehicle!r}, {scenario})")
             raise exc
-        results.append(_emit(SimResult(vehicle, scenario, method, dynamics, run)))
+        results.append(_emit(SimResult(vehicle, scenario, method, dynamics, run, options)))
     return results
 
 

@@ -17,15 +17,16 @@
 //! nonlinear is picked up, not silently dropped.
 //!
 //! Steps are of length `h` except where they end early at a sample of the input or at t_end;
-//! output samples inside a step come from the method's dense output. The φ-functions of each
-//! distinct step length (and sample offset) are computed once and kept.
+//! output samples inside a step come from the method's dense output, each from the one before
+//! it ([`DenseMatrices`]). The φ-functions of each distinct step length and sample spacing are
+//! computed once and kept; matrix–vector products run in AVX2 registers where there are any.
 
 use super::recorder::Recorder;
 use super::system::{System, BUF};
 use super::trajectory::{Stats, Trajectory};
 use super::{default_atol, integration_error, sample_times, Span};
 use crate::error::Result;
-use crate::linear::phi_functions;
+use crate::linear::{phi_functions, PhiSet};
 use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use nalgebra::DMatrix;
@@ -34,11 +35,11 @@ use nalgebra::DMatrix;
 /// the paper's fishhook (see `benches/bench_integrators.py`).
 pub const DEFAULT_EXPONENTIAL_DT: f64 = 5e-3;
 
-/// Distinct step lengths whose φ-functions are kept, and sample offsets per step length (a
-/// run with regular inputs needs two or three lengths and dt / sample_dt offsets; an
-/// irregular series would otherwise grow the cache without bound).
+/// Distinct step lengths, and distinct offsets between consecutive output samples, whose
+/// φ-functions are kept (a run with regular inputs needs two or three step lengths and one or
+/// two offsets; an irregular series would otherwise grow the caches without bound).
 const CACHE: usize = 16;
-const DENSE_CACHE: usize = 256;
+const DENSE_CACHE: usize = 64;
 
 /// A column-major `rows × cols` matrix, for `out += M v` as axpy loops that vectorize.
 #[derive(Clone)]
@@ -63,9 +64,60 @@ impl ColMajor {
         Self::columns(m, &cols, scale)
     }
 
-    /// out[..rows] += M v (v has one entry per column).
+    /// out[..rows] += M v (v has one entry per column), in AVX2 registers where the
+    /// processor has them: the same IEEE operations in the same order either way (no fused
+    /// multiply–add), so the result does not depend on the machine.
     #[inline(always)]
     fn mul_add(&self, v: &[f64], out: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor supports AVX2 (checked just above).
+                return unsafe { self.mul_add_avx2(v, out) };
+            }
+        }
+        self.mul_add_any(v, out)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn mul_add_avx2(&self, v: &[f64], out: &mut [f64]) {
+        self.mul_add_any(v, out)
+    }
+
+    #[inline(always)]
+    fn mul_add_any(&self, v: &[f64], out: &mut [f64]) {
+        // The sizes that occur — the VCS and VKDS states (14, 32), each with the four work
+        // quadratures (18, 36), and the VKDS's nonlinear rows (10, 14) — get the sum held in
+        // registers across all columns; any other size the column-blocked loop.
+        match self.rows {
+            10 => self.mul_add_fixed::<10>(v, out),
+            14 => self.mul_add_fixed::<14>(v, out),
+            18 => self.mul_add_fixed::<18>(v, out),
+            32 => self.mul_add_fixed::<32>(v, out),
+            36 => self.mul_add_fixed::<36>(v, out),
+            _ => self.mul_add_blocked(v, out),
+        }
+    }
+
+    /// `mul_add` for `R` rows: out[i] + Σ_j M[i, j] v[j], summed column by column in
+    /// registers (one load and store of `out` in all).
+    #[inline(always)]
+    fn mul_add_fixed<const R: usize>(&self, v: &[f64], out: &mut [f64]) {
+        let Some(out) = out.first_chunk_mut::<R>() else {
+            return self.mul_add_blocked(v, out);
+        };
+        let mut acc = *out;
+        for (col, &vj) in self.data.chunks_exact(R).zip(v) {
+            for i in 0..R {
+                acc[i] += col[i] * vj;
+            }
+        }
+        *out = acc;
+    }
+
+    #[inline(always)]
+    fn mul_add_blocked(&self, v: &[f64], out: &mut [f64]) {
         let rows = self.rows;
         if rows == 0 {
             return;
@@ -121,12 +173,17 @@ struct StepMatrices {
 impl StepMatrices {
     fn new(lin: &Linearization, h: f64) -> Result<Self> {
         let (full, half) = phi_functions(&lin.a, h, 3)?;
+        Ok(Self::of(lin, h, &full, &half))
+    }
+
+    /// From φ₀..φ₃ at hA (`full`) and at hA/2 (`half`).
+    fn of(lin: &Linearization, h: f64, full: &PhiSet, half: &PhiSet) -> Self {
         let rows = &lin.rows;
         let f1 = &full[1] - 3.0 * &full[2] + 4.0 * &full[3];
         let f2 = &full[2] - 2.0 * &full[3];
         let f3 = 4.0 * &full[3] - &full[2];
         let hh = 0.5 * h;
-        Ok(StepMatrices {
+        StepMatrices {
             h,
             e_full: ColMajor::all(&full[0], 1.0),
             e_half: ColMajor::all(&half[0], 1.0),
@@ -138,7 +195,7 @@ impl StepMatrices {
             half_rate: ColMajor::all(&(&half[2] * &lin.b), hh * hh),
             full_u: ColMajor::all(&(&full[1] * &lin.b), h),
             full_rate: ColMajor::all(&(&full[2] * &lin.b), h * h),
-        })
+        }
     }
 }
 
@@ -247,36 +304,110 @@ impl Linearization {
     }
 }
 
-/// The dense output at `offset` inside a step of length h: ETDRK4's continuous extension
-/// (the weights φ_k(hA) become θ^{k−1} φ_k(θhA), θ = offset/h: order 3, the classical RK4
-/// interpolant where A = 0), the input again exact.
+/// The dense output `s` after a point τ inside a step. ETDRK4's continuous extension (the
+/// weights φ_k(hA) become θ^{k−1} φ_k(θhA), θ = τ/h: order 3, the classical RK4 interpolant
+/// where A = 0) is the exact solution of ẏ = A y + B u(τ) + E p(τ) over the step, where u is
+/// the step's linear input, E puts the nonlinear rows in place and p is the quadratic in τ
+/// fitted to the stages (see [`Stepper::fit_remainder`]). So a state at τ + s follows from the
+/// state at τ (y(τ + s) = e^{sA} y(τ) + Σ_k s^k φ_k(sA) g^{(k−1)}(τ), g = B u + E p): samples
+/// evenly spaced by `s` share one set of these matrices whatever the step length or their
+/// place in the step, so a run sampled every 1 ms computes the φ-functions once, not once per
+/// sample offset.
 struct DenseMatrices {
     offset: f64,
-    e: ColMajor,
-    u: ColMajor,
-    rate: ColMajor,
-    w1: ColMajor,
-    w2: ColMajor,
-    w4: ColMajor,
+    /// [e^{sA} | s φ₁(sA) B | s² φ₂(sA) B | s φ₁(sA) E | s² φ₂(sA) E | s³ φ₃(sA) E], applied
+    /// to [y(τ); u(τ); u̇; p(τ); p′(τ); p″] in one pass.
+    m: ColMajor,
 }
 
 impl DenseMatrices {
-    fn new(lin: &Linearization, h: f64, offset: f64) -> Result<Self> {
+    fn new(lin: &Linearization, offset: f64) -> Result<Self> {
         let (phi, _) = phi_functions(&lin.a, offset, 3)?;
-        let th = offset / h;
-        let w1 = &phi[1] - 3.0 * th * &phi[2] + 4.0 * th * th * &phi[3];
-        let w2 = 2.0 * th * &phi[2] - 4.0 * th * th * &phi[3];
-        let w4 = 4.0 * th * th * &phi[3] - th * &phi[2];
-        let rows = &lin.rows;
-        Ok(DenseMatrices {
+        Ok(Self::of(lin, offset, &phi))
+    }
+
+    /// From φ₀..φ₃ at sA, s = `offset`.
+    fn of(lin: &Linearization, offset: f64, phi: &PhiSet) -> Self {
+        let n = lin.n;
+        let on_rows =
+            |k: usize| DMatrix::from_fn(n, lin.rows.len(), |i, j| phi[k][(i, lin.rows[j])]);
+        let s = offset;
+        let blocks = [
+            (phi[0].clone(), 1.0),
+            (&phi[1] * &lin.b, s),
+            (&phi[2] * &lin.b, s * s),
+            (on_rows(1), s),
+            (on_rows(2), s * s),
+            (on_rows(3), s * s * s),
+        ];
+        let mut data = Vec::with_capacity(n * (n + 2 * N_INPUTS + 3 * lin.rows.len()));
+        for (block, scale) in &blocks {
+            data.extend(block.iter().map(|v| scale * v));
+        }
+        DenseMatrices {
             offset,
-            e: ColMajor::all(&phi[0], 1.0),
-            u: ColMajor::all(&(&phi[1] * &lin.b), offset),
-            rate: ColMajor::all(&(&phi[2] * &lin.b), offset * offset),
-            w1: ColMajor::columns(&w1, rows, offset),
-            w2: ColMajor::columns(&w2, rows, offset),
-            w4: ColMajor::columns(&w4, rows, offset),
-        })
+            m: ColMajor { rows: n, data },
+        }
+    }
+}
+
+/// The flow of ẏ = A y + polynomial forcing over a time t: [e^{tA}, t φ₁(tA), t² φ₂(tA),
+/// t³ φ₃(tA)], the first block row of exp(tW), W = [[A, I, 0, 0], [0, 0, I, 0], [0, 0, 0, I],
+/// [0, 0, 0, 0]]. exp((a + b)W) = exp(aW) exp(bW) composes two flows with four products, so
+/// the sets of a step and of the samples in it, whole multiples of one short time, come from
+/// one φ-function evaluation (a product's rounding does not depend on the scaling of the
+/// states, so no balancing is needed here).
+#[derive(Clone)]
+struct Flow {
+    t: f64,
+    p: [DMatrix<f64>; 4],
+}
+
+impl Flow {
+    fn new(phi: &PhiSet, t: f64) -> Self {
+        Flow {
+            t,
+            p: std::array::from_fn(|k| &phi[k] * t.powi(k as i32)),
+        }
+    }
+
+    /// The flow over self.t, then b.t.
+    fn then(&self, b: &Flow) -> Flow {
+        let (pa, pb, s) = (&self.p, &b.p, b.t);
+        let e = &pa[0];
+        Flow {
+            t: self.t + s,
+            p: [
+                e * &pb[0],
+                e * &pb[1] + &pa[1],
+                e * &pb[2] + &pa[1] * s + &pa[2],
+                e * &pb[3] + &pa[1] * (0.5 * s * s) + &pa[2] * s + &pa[3],
+            ],
+        }
+    }
+
+    /// The flow over k t (k ≥ 1), by binary powering.
+    fn times(&self, mut k: usize) -> Flow {
+        let mut power = self.clone();
+        let mut total: Option<Flow> = None;
+        loop {
+            if k & 1 == 1 {
+                total = Some(match total {
+                    Some(f) => f.then(&power),
+                    None => power.clone(),
+                });
+            }
+            k >>= 1;
+            if k == 0 {
+                return total.unwrap_or(power);
+            }
+            power = power.then(&power);
+        }
+    }
+
+    /// φ₀..φ₃ at tA.
+    fn phi(&self) -> PhiSet {
+        (0..4).map(|k| &self.p[k] / self.t.powi(k as i32)).collect()
     }
 }
 
@@ -302,21 +433,28 @@ fn cached<T>(
     Ok(cache.len() - 1)
 }
 
-/// The ETDRK4 stepper: the system, its linearization, the matrices of each step length, and
-/// the last step (start, input, stages) for the dense output.
+/// The ETDRK4 stepper: the system, its linearization, the matrices of each step length and
+/// of each sample spacing, and the last step (start, input, remainder) for the dense output.
 struct Stepper<'s, S: System> {
     sys: &'s S,
     lin: Linearization,
-    cache: Vec<(StepMatrices, Vec<DenseMatrices>)>,
+    cache: Vec<StepMatrices>,
+    dense: Vec<DenseMatrices>,
     evals: usize,
-    /// The last step: its matrices, start deviation y₀, input u₀ and rate, and N at the
-    /// four stages.
+    /// The last step: its matrices, input u₀ and rate, and N at the four stages.
     key: usize,
-    y0: [f64; BUF],
     u0: [f64; N_INPUTS],
     rate: [f64; N_INPUTS],
     stages: [[f64; BUF]; 4],
+    /// The remainder over the last step as p(τ) = c₀ + c₁ τ + c₂ τ²/2 (nonlinear rows).
+    poly: [[f64; BUF]; 3],
+    /// The vector the dense matrices act on (every entry used is written before it is read,
+    /// so it is kept, not zeroed, between samples).
+    dense_in: [f64; DENSE_IN],
 }
+
+/// Room for [y; u; u̇; p; p′; p″] of [`DenseMatrices`].
+const DENSE_IN: usize = 4 * BUF + 2 * N_INPUTS;
 
 impl<'s, S: System> Stepper<'s, S> {
     fn new(sys: &'s S, lin: Linearization) -> Self {
@@ -324,13 +462,42 @@ impl<'s, S: System> Stepper<'s, S> {
             sys,
             lin,
             cache: Vec::new(),
+            dense: Vec::new(),
             evals: 0,
             key: 0,
-            y0: [0.0; BUF],
             u0: [0.0; N_INPUTS],
             rate: [0.0; N_INPUTS],
             stages: [[0.0; BUF]; 4],
+            poly: [[0.0; BUF]; 3],
+            dense_in: [0.0; DENSE_IN],
         }
+    }
+
+    /// Fill the caches for steps of `h` with samples every `delta` inside them, when h is a
+    /// whole multiple m of delta (a regular run): one φ-function set at delta (m even) or
+    /// delta/2 (m odd), composed up to delta, h/2 and h, instead of one full evaluation for
+    /// the samples and one for the steps.
+    fn seed(&mut self, h: f64, delta: f64) -> Result<()> {
+        let m = (h / delta).round();
+        if !(2.0..=1e4).contains(&m) || (m * delta - h).abs() > 1e-9 * h {
+            return Ok(());
+        }
+        let m = m as usize;
+        let (base, k) = if m % 2 == 0 {
+            (delta, 1)
+        } else {
+            (0.5 * delta, 2)
+        };
+        let (phi, _) = phi_functions(&self.lin.a, base, 3)?;
+        let flow = Flow::new(&phi, base);
+        let sample = flow.times(k);
+        let half = flow.times(m * k / 2);
+        let full = half.then(&half);
+        self.dense
+            .push(DenseMatrices::of(&self.lin, delta, &sample.phi()));
+        self.cache
+            .push(StepMatrices::of(&self.lin, h, &full.phi(), &half.phi()));
+        Ok(())
     }
 
     /// N(y, u) on the nonlinear rows; `x` receives the absolute state x_eq + y.
@@ -366,19 +533,18 @@ impl<'s, S: System> Stepper<'s, S> {
             &mut self.cache,
             CACHE,
             h,
-            |m| m.0.h,
-            || Ok((StepMatrices::new(lin, h)?, Vec::new())),
+            |m| m.h,
+            || StepMatrices::new(lin, h),
         )?;
         let (n, r) = (self.lin.n, self.lin.rows.len());
-        let h = self.cache[self.key].0.h;
-        self.y0 = *y;
+        let h = self.cache[self.key].h;
         self.u0 = *u0;
         self.rate = *rate;
         let um: [f64; N_INPUTS] = std::array::from_fn(|k| u0[k] + 0.5 * h * rate[k]);
         let u1: [f64; N_INPUTS] = std::array::from_fn(|k| u0[k] + h * rate[k]);
         self.remainder(y, u0, x, 0);
         // e^{hA/2} y plus the exact input over the first half: shared by stages a and b.
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let mut base = [0.0; BUF];
         m.e_half.mul_add(&y[..], &mut base);
         m.half_u.mul_add(u0, &mut base);
@@ -386,11 +552,11 @@ impl<'s, S: System> Stepper<'s, S> {
         let mut a = base;
         m.q1.mul_add(&self.stages[0], &mut a);
         self.remainder(&a, &um, x, 1);
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let mut b = base;
         m.q1.mul_add(&self.stages[1], &mut b);
         self.remainder(&b, &um, x, 2);
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let [na, _, nc, _] = &self.stages;
         let mut c = [0.0; BUF];
         m.e_half.mul_add(&a[..], &mut c);
@@ -402,7 +568,7 @@ impl<'s, S: System> Stepper<'s, S> {
         }
         m.q1.mul_add(&mix, &mut c);
         self.remainder(&c, &u1, x, 3);
-        let m = &self.cache[self.key].0;
+        let m = &self.cache[self.key];
         let [na, nb, nc, nd] = &self.stages;
         let mut next = [0.0; BUF];
         m.e_full.mul_add(&y[..], &mut next);
@@ -418,39 +584,54 @@ impl<'s, S: System> Stepper<'s, S> {
         for i in 0..n {
             x[i] = self.lin.x_eq[i] + y[i];
         }
+        self.fit_remainder(h);
         Ok(())
     }
 
-    /// The absolute state `offset` after the start of the last step (dense output).
-    fn dense(&mut self, offset: f64) -> Result<[f64; BUF]> {
-        let (lin, key) = (&self.lin, self.key);
-        let (step, dense) = &mut self.cache[key];
-        let h = step.h;
-        let k = cached(
-            dense,
-            DENSE_CACHE,
-            offset,
-            |d| d.offset,
-            || DenseMatrices::new(lin, h, offset),
-        )?;
-        let d = &dense[k];
+    /// The quadratic p(τ) = c₀ + c₁ τ + c₂ τ²/2 whose exact integration with the linear part
+    /// is the ETDRK4 step: h φ₁ c₀ + h² φ₂ c₁ + h³ φ₃ c₂ equals the step's weights
+    /// h (φ₁ − 3φ₂ + 4φ₃) N_a + 2h (φ₂ − 2φ₃)(N_b + N_c) + h (4φ₃ − φ₂) N_d.
+    fn fit_remainder(&mut self, h: f64) {
         let [na, nb, nc, nd] = &self.stages;
-        let mut y = [0.0; BUF];
-        d.e.mul_add(&self.y0[..], &mut y);
-        d.u.mul_add(&self.u0, &mut y);
-        d.rate.mul_add(&self.rate, &mut y);
-        d.w1.mul_add(na, &mut y);
-        let mut mix = [0.0; BUF];
-        for k in 0..lin.rows.len() {
-            mix[k] = nb[k] + nc[k];
+        let [c0, c1, c2] = &mut self.poly;
+        let (inv_h, inv_h2) = (1.0 / h, 1.0 / (h * h));
+        for k in 0..self.lin.rows.len() {
+            let mid = nb[k] + nc[k];
+            c0[k] = na[k];
+            c1[k] = (2.0 * mid - 3.0 * na[k] - nd[k]) * inv_h;
+            c2[k] = 4.0 * (na[k] - mid + nd[k]) * inv_h2;
         }
-        d.w2.mul_add(&mix, &mut y);
-        d.w4.mul_add(nd, &mut y);
-        let mut x = [0.0; BUF];
-        for i in 0..lin.n {
-            x[i] = lin.x_eq[i] + y[i];
+    }
+
+    /// The deviation `y` at τ (an earlier point of the last step: its start, or the previous
+    /// sample) becomes the deviation at τ₁ inside the same step (dense output).
+    fn dense(&mut self, tau: f64, y: &mut [f64; BUF], tau1: f64) -> Result<()> {
+        let lin = &self.lin;
+        let k = cached(
+            &mut self.dense,
+            DENSE_CACHE,
+            tau1 - tau,
+            |d| d.offset,
+            || DenseMatrices::new(lin, tau1 - tau),
+        )?;
+        let (n, r) = (lin.n, lin.rows.len());
+        // [y(τ); u(τ); u̇; p(τ); p′(τ); p″], the vector the dense matrices act on.
+        let v = &mut self.dense_in;
+        v[..n].copy_from_slice(&y[..n]);
+        for c in 0..N_INPUTS {
+            v[n + c] = self.u0[c] + tau * self.rate[c];
+            v[n + N_INPUTS + c] = self.rate[c];
         }
-        Ok(x)
+        let [c0, c1, c2] = &self.poly;
+        let at = n + 2 * N_INPUTS;
+        for j in 0..r {
+            v[at + j] = c0[j] + tau * (c1[j] + 0.5 * tau * c2[j]);
+            v[at + r + j] = c1[j] + tau * c2[j];
+            v[at + 2 * r + j] = c2[j];
+        }
+        *y = [0.0; BUF];
+        self.dense[k].m.mul_add(&v[..], y);
+        Ok(())
     }
 }
 
@@ -498,7 +679,10 @@ pub(crate) fn exponential_run<S: System>(
     for i in 0..n {
         y[i] = x[i] - lin.x_eq[i];
     }
+    let x_eq = lin.x_eq;
+    let mut xs = [0.0; BUF];
     let mut st = Stepper::new(sys, lin);
+    st.seed(h, span.sample_dt)?;
     let mut stats = Stats {
         dt_min: f64::INFINITY,
         ..Stats::default()
@@ -521,6 +705,8 @@ pub(crate) fn exponential_run<S: System>(
         // No input sample lies inside (t, t1): the segment holding t is linear up to t1.
         cursor.seek(t);
         let (u0, rate) = (cursor.value(t), cursor.rate());
+        // Dense output continues from the step's start, then from each sample in it.
+        let (mut anchor_tau, mut anchor) = (0.0, y);
         st.step(len, &mut y, &u0, &rate, x)?;
         if !sys.healthy(&x[..]) {
             return Err(integration_error(t1, len, sys.diagnose(&x[..])));
@@ -533,7 +719,12 @@ pub(crate) fn exponential_run<S: System>(
             if (t1 - ts).abs() <= tol {
                 rec.record(sys, ts, &x[..], &mut out_cursor);
             } else {
-                let xs = st.dense(ts - t)?;
+                let tau = ts - t;
+                st.dense(anchor_tau, &mut anchor, tau)?;
+                anchor_tau = tau;
+                for i in 0..n {
+                    xs[i] = x_eq[i] + anchor[i];
+                }
                 if !sys.healthy(&xs[..]) {
                     return Err(integration_error(ts, len, sys.diagnose(&xs[..])));
                 }
@@ -645,6 +836,60 @@ mod tests {
             let err = (last(&e) - want).abs() / want.abs();
             println!("{dt} {err:e}");
             assert!(err < tolerance, "dt {dt}: {:e} vs {want:e}", last(&e));
+        }
+    }
+
+    #[test]
+    fn the_dense_output_continued_sample_to_sample_ends_on_the_step() {
+        // The dense output is the exact solution with the fitted quadratic remainder, so
+        // chaining it over a whole step, in unequal pieces, lands on the ETDRK4 step itself
+        // (up to rounding); a wrong fit of p(τ) would miss by the size of N's contribution.
+        let m = vkds();
+        let sys = Nonlinear::new(&m, false);
+        let lin = Linearization::new(&sys, &m);
+        let n = lin.n;
+        let mut y = [0.0; BUF];
+        // A kicked, stroked state: the remainder is far from zero.
+        y[m.hydraulic_offset()] = 3e5;
+        y[11 + crate::model::BETA] = 2.0;
+        y[crate::model::BETA] = 0.02;
+        let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0, 0.1, 0.0, 0.0, 1e4]);
+        let h = 0.02;
+        let mut st = Stepper::new(&sys, lin);
+        let start = y;
+        let mut x = [0.0; BUF];
+        st.step(h, &mut y, &u0, &rate, &mut x).unwrap();
+        let size = (0..n).map(|i| (y[i] - start[i]).abs()).fold(0.0, f64::max);
+        let (mut tau, mut chained) = (0.0, start);
+        for tau1 in [0.003, 0.004, 0.011, 0.02] {
+            st.dense(tau, &mut chained, tau1).unwrap();
+            tau = tau1;
+        }
+        for i in 0..n {
+            let scale = y[i].abs().max(start[i].abs()).max(1e-12 * size);
+            assert!(
+                (chained[i] - y[i]).abs() <= 1e-9 * scale,
+                "state {i}: chained {:e}, step {:e}",
+                chained[i],
+                y[i]
+            );
+        }
+    }
+
+    #[test]
+    fn composed_flows_are_the_phi_functions_of_the_sum() {
+        // 25 steps of 1 ms (binary powering: doublings and a sum) against one evaluation at
+        // 25 ms, normwise per φ_k (the stiff modes turn about 270 times in 25 ms).
+        let m = vkds();
+        let sys = Nonlinear::new(&m, false);
+        let lin = Linearization::new(&sys, &m);
+        let (base, _) = phi_functions(&lin.a, 1e-3, 3).unwrap();
+        let composed = Flow::new(&base, 1e-3).times(25);
+        assert!((composed.t - 0.025).abs() < 1e-15);
+        let (direct, _) = phi_functions(&lin.a, 0.025, 3).unwrap();
+        for (k, (c, d)) in composed.phi().iter().zip(&direct).enumerate() {
+            let err = (c - d).norm() / d.norm();
+            assert!(err < 1e-12, "phi_{k}: {err:e}");
         }
     }
 
