@@ -24,14 +24,22 @@ pub enum Hold {
 /// without permutations, radix 2 so the scaling is exact).
 pub fn balance(a: &DMatrix<f64>) -> DVector<f64> {
     let n = a.nrows();
-    let mut m = a.clone();
+    // Column-major: column i is m[i n .. (i + 1) n], row i is every n-th entry from i.
+    let mut m = a.as_slice().to_vec();
     let mut d = DVector::from_element(n, 1.0);
     const RADIX: f64 = 2.0;
     for _sweep in 0..200 {
         let mut converged = true;
         for i in 0..n {
-            let c: f64 = (0..n).filter(|&j| j != i).map(|j| m[(j, i)].abs()).sum();
-            let r: f64 = (0..n).filter(|&j| j != i).map(|j| m[(i, j)].abs()).sum();
+            // Off-diagonal sums of column and row i, in four interleaved partial sums (not
+            // one chain of n dependent additions).
+            let (mut pc, mut pr) = ([0.0; 4], [0.0; 4]);
+            for j in (0..n).filter(|&j| j != i) {
+                pc[j % 4] += m[i * n + j].abs();
+                pr[j % 4] += m[j * n + i].abs();
+            }
+            let c = (pc[0] + pc[1]) + (pc[2] + pc[3]);
+            let r = (pr[0] + pr[1]) + (pr[2] + pr[3]);
             if c == 0.0 || r == 0.0 {
                 continue;
             }
@@ -48,9 +56,13 @@ pub fn balance(a: &DMatrix<f64>) -> DVector<f64> {
             if (c2 + r) / f < 0.95 * s {
                 converged = false;
                 d[i] *= f;
+                // f is a power of two: its reciprocal, and every product, are exact.
+                let inv = 1.0 / f;
                 for j in 0..n {
-                    m[(i, j)] /= f;
-                    m[(j, i)] *= f;
+                    m[j * n + i] *= inv;
+                }
+                for v in &mut m[i * n..(i + 1) * n] {
+                    *v *= f;
                 }
             }
         }
@@ -70,22 +82,29 @@ pub fn balance(a: &DMatrix<f64>) -> DVector<f64> {
 pub const MAX_EIGENVECTOR_CONDITION: f64 = 1e5;
 
 /// The eigen-decomposition of a real square matrix after balancing: A = D V Λ V⁻¹ D⁻¹ (faer's
-/// real Schur based solver), V with unit columns.
+/// real Schur based solver), V with unit columns, and the LU factors of V, through which
+/// vectors are taken to modal coordinates (V⁻¹ is never formed unless asked for).
 #[derive(Clone, Debug)]
 pub struct Eigen {
     pub values: Vec<Complex64>,
     /// V of the balanced D⁻¹ A D, unit 2-norm columns.
     pub vectors: DMatrix<Complex64>,
-    /// V⁻¹ (None when V is numerically singular).
-    pub inverse: Option<DMatrix<Complex64>>,
     /// The balancing D (powers of two).
     pub scale: DVector<f64>,
     /// κ₁(V) = ‖V‖₁ ‖V⁻¹‖₁ (∞ when V is singular).
     pub condition: f64,
+    /// LU of V (None when V is numerically singular).
+    factors: Option<ComplexLu>,
 }
 
 impl Eigen {
     pub fn new(a: &DMatrix<f64>) -> Result<Self> {
+        Self::with_balance(a, balance(a))
+    }
+
+    /// The decomposition of D⁻¹ A D for a balancing `scale` D already computed (by
+    /// [`balance`]; a caller that also needs it elsewhere computes it once).
+    pub fn with_balance(a: &DMatrix<f64>, scale: DVector<f64>) -> Result<Self> {
         let n = a.nrows();
         let failed = |reason: String| KdsError::Convergence {
             region: "eigen-decomposition".into(),
@@ -94,37 +113,73 @@ impl Eigen {
         if a.iter().any(|v| !v.is_finite()) {
             return Err(failed("the matrix has a NaN or Inf entry".into()));
         }
-        let scale = balance(a);
         let ab = faer::Mat::<f64>::from_fn(n, n, |i, j| a[(i, j)] * scale[j] / scale[i]);
         let evd = faer::linalg::solvers::Eigen::new_from_real(ab.as_ref())
             .map_err(|e| failed(format!("{e:?}")))?;
         let (u, s) = (evd.U(), evd.S());
         let mut vectors = DMatrix::<Complex64>::from_fn(n, n, |i, j| u[(i, j)]);
         for mut col in vectors.column_iter_mut() {
-            let norm = col.norm();
+            // The entries are O(1) (faer's vectors are normalized): no scaled sum needed.
+            let norm = col.iter().map(|z| z.norm_sqr()).sum::<f64>().sqrt();
             if norm > 0.0 && norm.is_finite() {
                 col /= Complex64::new(norm, 0.0);
             }
         }
-        let inverse = vectors.clone().lu().try_inverse();
-        let norm1 = |m: &DMatrix<Complex64>| {
-            m.column_iter()
-                .map(|c| c.iter().map(|z| z.norm()).sum::<f64>())
-                .fold(0.0, f64::max)
-        };
-        let condition = match &inverse {
-            Some(w) if w.iter().all(|z| z.re.is_finite() && z.im.is_finite()) => {
-                norm1(&vectors) * norm1(w)
+        let factors = ComplexLu::new(n, vectors.as_slice().to_vec());
+        let condition = match &factors {
+            Some(lu) => {
+                let norm1_v = vectors
+                    .column_iter()
+                    // Unit columns: |z|² neither overflows nor matters when it underflows.
+                    .map(|c| c.iter().map(|z| z.norm_sqr().sqrt()).sum::<f64>())
+                    .fold(0.0, f64::max);
+                let norm1_w = lu.inverse_norm1();
+                if norm1_w.is_finite() {
+                    norm1_v * norm1_w
+                } else {
+                    f64::INFINITY
+                }
             }
-            _ => f64::INFINITY,
+            None => f64::INFINITY,
         };
         Ok(Eigen {
             values: (0..n).map(|k| s.column_vector()[k]).collect(),
             vectors,
-            inverse,
             scale,
             condition,
+            factors,
         })
+    }
+
+    /// V⁻¹ D⁻¹ x: the modal coordinates of a vector `x` of the original (unbalanced) state,
+    /// by one solve with the LU of V (None when V is singular).
+    pub fn modal_coordinates(&self, x: &[f64]) -> Option<Vec<Complex64>> {
+        let lu = self.factors.as_ref()?;
+        let mut y: Vec<Complex64> = x
+            .iter()
+            .zip(self.scale.iter())
+            .map(|(xi, di)| Complex64::new(xi / di, 0.0))
+            .collect();
+        lu.solve(&mut y);
+        Some(y)
+    }
+
+    /// c D V: a row `c` of the original state's output, per mode.
+    pub fn modal_output(&self, c: &[f64]) -> Vec<Complex64> {
+        self.vectors
+            .column_iter()
+            .map(|v| {
+                v.iter()
+                    .zip(c.iter().zip(self.scale.iter()))
+                    .map(|(vi, (ci, di))| vi * (ci * di))
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// V⁻¹ (None when V is singular), for a caller that needs every row of it.
+    pub fn inverse(&self) -> Option<DMatrix<Complex64>> {
+        self.factors.as_ref().map(ComplexLu::inverse)
     }
 
     /// One eigenvalue per complex pair (its Im > 0 member) and each real one, as (index,
@@ -151,6 +206,155 @@ impl Eigen {
     /// (κ₁(V) ≤ [`MAX_EIGENVECTOR_CONDITION`]).
     pub fn is_well_conditioned(&self) -> bool {
         self.condition <= MAX_EIGENVECTOR_CONDITION
+    }
+}
+
+/// LU factors with partial pivoting of a complex square matrix (column-major), for the few
+/// solves the modal forms need (nalgebra's inverse of a 32 × 32 V cost 5× the solves).
+#[derive(Clone, Debug)]
+struct ComplexLu {
+    n: usize,
+    /// L (unit diagonal, below) and U (on and above), column-major.
+    lu: Vec<Complex64>,
+    /// Row k was swapped with row `swaps[k]` at step k (LAPACK's ipiv).
+    swaps: Vec<usize>,
+}
+
+impl ComplexLu {
+    /// Factor the n × n column-major `a`; None when a pivot is zero or not finite.
+    fn new(n: usize, mut a: Vec<Complex64>) -> Option<Self> {
+        let mut swaps = vec![0; n];
+        for k in 0..n {
+            let p = (k..n)
+                .max_by(|&i, &j| a[k * n + i].norm_sqr().total_cmp(&a[k * n + j].norm_sqr()))?;
+            swaps[k] = p;
+            if p != k {
+                for j in 0..n {
+                    a.swap(j * n + k, j * n + p);
+                }
+            }
+            let pivot = a[k * n + k];
+            if !(pivot.norm_sqr() > 0.0 && pivot.re.is_finite() && pivot.im.is_finite()) {
+                return None;
+            }
+            let inv = pivot.inv();
+            for l in &mut a[k * n + k + 1..(k + 1) * n] {
+                *l *= inv;
+            }
+            for j in k + 1..n {
+                let (left, right) = a.split_at_mut(j * n);
+                let u_kj = right[k];
+                let l_col = &left[k * n + k + 1..(k + 1) * n];
+                for (x, l) in right[k + 1..n].iter_mut().zip(l_col) {
+                    *x -= l * u_kj;
+                }
+            }
+        }
+        Some(ComplexLu { n, lu: a, swaps })
+    }
+
+    /// x ← V⁻¹ x.
+    fn solve(&self, x: &mut [Complex64]) {
+        let n = self.n;
+        for (k, &p) in self.swaps.iter().enumerate() {
+            x.swap(k, p);
+        }
+        for k in 0..n {
+            let xk = x[k];
+            for (xi, l) in x[k + 1..n]
+                .iter_mut()
+                .zip(&self.lu[k * n + k + 1..(k + 1) * n])
+            {
+                *xi -= l * xk;
+            }
+        }
+        for k in (0..n).rev() {
+            x[k] /= self.lu[k * n + k];
+            let xk = x[k];
+            for (xi, u) in x[..k].iter_mut().zip(&self.lu[k * n..k * n + k]) {
+                *xi -= u * xk;
+            }
+        }
+    }
+
+    /// V⁻¹ as (Re, Im), row-major: the n right-hand sides of P I at once, by row operations
+    /// along contiguous rows of split real and imaginary parts (they vectorize; n solves of
+    /// one complex vector each do not).
+    fn inverse_split(&self) -> (Vec<f64>, Vec<f64>) {
+        let n = self.n;
+        let (mut re, mut im) = (vec![0.0; n * n], vec![0.0; n * n]);
+        for i in 0..n {
+            re[i * n + i] = 1.0;
+        }
+        for (k, &p) in self.swaps.iter().enumerate() {
+            if p != k {
+                for j in 0..n {
+                    re.swap(k * n + j, p * n + j);
+                }
+            }
+        }
+        // A row of (re, im) −= m · row k.
+        fn update(re: &mut [f64], im: &mut [f64], k_re: &[f64], k_im: &[f64], m: Complex64) {
+            for (((xr, xi), &ar), &ai) in re.iter_mut().zip(im.iter_mut()).zip(k_re).zip(k_im) {
+                *xr -= m.re * ar - m.im * ai;
+                *xi -= m.re * ai + m.im * ar;
+            }
+        }
+        // Forward: X ← L⁻¹ X, row k done before the rows below it.
+        for k in 0..n {
+            let (top_re, low_re) = re.split_at_mut((k + 1) * n);
+            let (top_im, low_im) = im.split_at_mut((k + 1) * n);
+            let (k_re, k_im) = (&top_re[k * n..], &top_im[k * n..]);
+            let multipliers = &self.lu[k * n + k + 1..(k + 1) * n];
+            for ((row_re, row_im), &l) in low_re
+                .chunks_exact_mut(n)
+                .zip(low_im.chunks_exact_mut(n))
+                .zip(multipliers)
+            {
+                update(row_re, row_im, k_re, k_im, l);
+            }
+        }
+        // Back: X ← U⁻¹ X, from the last row up.
+        for k in (0..n).rev() {
+            let inv = self.lu[k * n + k].inv();
+            let (top_re, low_re) = re.split_at_mut(k * n);
+            let (top_im, low_im) = im.split_at_mut(k * n);
+            let (k_re, k_im) = (&mut low_re[..n], &mut low_im[..n]);
+            for (xr, xi) in k_re.iter_mut().zip(k_im.iter_mut()) {
+                let (a, b) = (*xr, *xi);
+                *xr = inv.re * a - inv.im * b;
+                *xi = inv.re * b + inv.im * a;
+            }
+            let above = &self.lu[k * n..k * n + k];
+            for ((row_re, row_im), &u) in top_re
+                .chunks_exact_mut(n)
+                .zip(top_im.chunks_exact_mut(n))
+                .zip(above)
+            {
+                update(row_re, row_im, k_re, k_im, u);
+            }
+        }
+        (re, im)
+    }
+
+    /// ‖V⁻¹‖₁ (exact: the largest column sum of |V⁻¹|).
+    fn inverse_norm1(&self) -> f64 {
+        let n = self.n;
+        let (re, im) = self.inverse_split();
+        let mut sums = vec![0.0; n];
+        for (row_re, row_im) in re.chunks_exact(n).zip(im.chunks_exact(n)) {
+            for ((s, &a), &b) in sums.iter_mut().zip(row_re).zip(row_im) {
+                *s += (a * a + b * b).sqrt();
+            }
+        }
+        sums.into_iter().fold(0.0, f64::max)
+    }
+
+    /// V⁻¹.
+    fn inverse(&self) -> DMatrix<Complex64> {
+        let n = self.n;
+        let (re, im) = self.inverse_split();
+        DMatrix::from_fn(n, n, |i, j| Complex64::new(re[i * n + j], im[i * n + j]))
     }
 }
 
@@ -430,9 +634,9 @@ mod tests {
         let a = DMatrix::from_row_slice(3, 3, &[-1.0, 2e3, 0.0, -3e-3, -0.2, 1.0, 0.0, -1.0, -2.0]);
         let eig = Eigen::new(&a).unwrap();
         assert!(eig.is_well_conditioned());
-        let w = eig.inverse.as_ref().unwrap();
+        let w = eig.inverse().unwrap();
         let lam = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(eig.values.clone()));
-        let back = &eig.vectors * lam * w;
+        let back = &eig.vectors * lam * &w;
         for i in 0..3 {
             for j in 0..3 {
                 let want = a[(i, j)] * eig.scale[j] / eig.scale[i];

@@ -2,7 +2,7 @@
 //! band, by Gauss–Legendre on log-spaced panels.
 
 use super::system::{FrequencyResponse, RideSystem, BATCH};
-use super::weighting::{gain_squared_of, Section, Weighting};
+use super::weighting::{gain_squared_many, gain_squared_of, Section, Weighting};
 use crate::error::{KdsError, Result};
 use crate::road::Road;
 use num_complex::Complex64;
@@ -85,43 +85,59 @@ impl<'a> Integrand<'a> {
     fn psd(&mut self, f: f64) -> Result<f64> {
         check_frequency(f)?;
         let h = self.response.at(f, &mut self.work)?;
-        self.psd_of(f, h)
+        let w2 = gain_squared_of(&self.sections, f);
+        let psd = self.combine(f, &h, w2, self.temporal_road_psd(f));
+        self.finite(f, psd)
     }
 
-    /// S_y at the [`BATCH`] frequencies of a panel.
-    fn psd_batch(&mut self, f: &[f64; BATCH]) -> Result<[f64; BATCH]> {
+    /// The one-sided temporal PSD of each track G_t(f) = G_d(f / v) / v (m²/Hz).
+    #[inline(always)]
+    fn temporal_road_psd(&self, f: f64) -> f64 {
+        self.road.psd.at(f / self.road.speed) / self.road.speed
+    }
+
+    /// S_y at the [`BATCH`] frequencies `f` of a panel, where the road's PSD is `gt`.
+    #[inline(always)]
+    fn psd_batch(&mut self, f: &[f64; BATCH], gt: &[f64; BATCH]) -> Result<[f64; BATCH]> {
         for &fk in f {
             check_frequency(fk)?;
         }
         let h = self.response.at_batch(f, &mut self.work)?;
+        let w2 = gain_squared_many(&self.sections, f);
         let mut out = [0.0; BATCH];
-        for ((o, &fk), hk) in out.iter_mut().zip(f).zip(h) {
-            *o = self.psd_of(fk, hk)?;
+        for k in 0..BATCH {
+            out[k] = self.combine(f[k], &h[k], w2[k], gt[k]);
+        }
+        for (&o, &fk) in out.iter().zip(f) {
+            self.finite(fk, o)?;
         }
         Ok(out)
     }
 
-    /// S_y at f from the responses h there.
-    fn psd_of(&self, f: f64, h: [Complex64; 4]) -> Result<f64> {
-        let road = self.road;
+    /// S_y at f from the responses h, the weighting's |W|² and the road's PSD `gt` there.
+    #[inline(always)]
+    fn combine(&self, f: f64, h: &[Complex64; 4], w2: f64, gt: f64) -> f64 {
         let delay = Complex64::from_polar(1.0, -2.0 * PI * f * self.delay);
         let (hl, hr) = (h[0] + h[2] * delay, h[1] + h[3] * delay);
-        let gamma = road.gamma(f / road.speed);
-        let gt = road.psd.at(f / road.speed) / road.speed;
-        let w2 = gain_squared_of(&self.sections, f);
-        let psd = w2 * gt * (hl.norm_sqr() + hr.norm_sqr() + 2.0 * gamma * (hl * hr.conj()).re);
-        if !psd.is_finite() {
-            // Far outside the road band G_d(n) ~ n^-2 or the weighting overflows a float.
-            return Err(KdsError::invalid_input(
-                "frequency",
-                format!(
-                    "the output PSD at {f:e} Hz (speed {:e} m/s) is not finite ({psd}): \
-                     evaluate within the road band, at a plausible speed",
-                    road.speed
-                ),
-            ));
+        let gamma = self.road.gamma(f / self.road.speed);
+        w2 * gt * (hl.norm_sqr() + hr.norm_sqr() + 2.0 * gamma * (hl * hr.conj()).re)
+    }
+
+    /// `psd` (at f) if finite, else the error that says why it may not be.
+    #[inline(always)]
+    fn finite(&self, f: f64, psd: f64) -> Result<f64> {
+        if psd.is_finite() {
+            return Ok(psd);
         }
-        Ok(psd)
+        // Far outside the road band G_d(n) ~ n^-2 or the weighting overflows a float.
+        Err(KdsError::invalid_input(
+            "frequency",
+            format!(
+                "the output PSD at {f:e} Hz (speed {:e} m/s) is not finite ({psd}): \
+                 evaluate within the road band, at a plausible speed",
+                self.road.speed
+            ),
+        ))
     }
 }
 
@@ -156,20 +172,7 @@ fn integrate(mut integrand: Integrand<'_>, panels: usize) -> Result<f64> {
     }
     let (u_lo, u_hi) = (f_lo.ln(), f_hi.ln());
     let du = (u_hi - u_lo) / panels as f64;
-    let mut total = 0.0;
-    // ∫ S(f) df = ∫ S(e^u) e^u du: log panels follow the resonances' constant relative width.
-    for p in 0..panels {
-        // A panel is 8 frequency responses (~10 µs or more): check every few dozen.
-        if p % 32 == 0 {
-            crate::interrupt::check()?;
-        }
-        let mid = u_lo + (p as f64 + 0.5) * du;
-        let f: [f64; BATCH] = std::array::from_fn(|k| (mid + 0.5 * du * GL8[k].0).exp());
-        let psd = integrand.psd_batch(&f)?;
-        for ((&(_, wi), fk), sk) in GL8.iter().zip(f).zip(psd) {
-            total += wi * 0.5 * du * fk * sk;
-        }
-    }
+    let total = panel_sum(&mut integrand, u_lo, du, panels)?;
     // Each term is finite (`Integrand::psd` checks), but their sum may still overflow.
     if !total.is_finite() {
         return Err(KdsError::invalid_input(
@@ -178,6 +181,66 @@ fn integrate(mut integrand: Integrand<'_>, panels: usize) -> Result<f64> {
         ));
     }
     Ok(total.sqrt())
+}
+
+/// Σ over the panels of the Gauss–Legendre sums, compiled for AVX2 where the processor has it
+/// (the modal sum's lanes fill its registers; the same IEEE operations either way: no fused
+/// multiply–add, so the result does not depend on the processor).
+fn panel_sum(integrand: &mut Integrand<'_>, u_lo: f64, du: f64, panels: usize) -> Result<f64> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor supports AVX2 (checked just above).
+            return unsafe { panel_sum_avx2(integrand, u_lo, du, panels) };
+        }
+    }
+    panel_sum_of(integrand, u_lo, du, panels)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn panel_sum_avx2(
+    integrand: &mut Integrand<'_>,
+    u_lo: f64,
+    du: f64,
+    panels: usize,
+) -> Result<f64> {
+    panel_sum_of(integrand, u_lo, du, panels)
+}
+
+#[inline(always)]
+fn panel_sum_of(integrand: &mut Integrand<'_>, u_lo: f64, du: f64, panels: usize) -> Result<f64> {
+    let mut total = 0.0;
+    // G_d is a power law, G_d(n r) = r^(−w) G_d(n): at the nodes f_mid e^{x_k du / 2} of every
+    // panel the road's PSD is its value at the middle times the same 8 factors (one power a
+    // panel, not one a node).
+    let waviness = integrand.road.psd.waviness;
+    let mut road_ratio = [0.0; BATCH];
+    for (r, &(xk, _)) in road_ratio.iter_mut().zip(&GL8) {
+        *r = (-waviness * 0.5 * du * xk).exp();
+    }
+    // ∫ S(f) df = ∫ S(e^u) e^u du: log panels follow the resonances' constant relative width.
+    for p in 0..panels {
+        // A panel is 8 frequency responses (~1 µs): check every few dozen.
+        if p % 32 == 0 {
+            crate::interrupt::check()?;
+        }
+        let mid = u_lo + (p as f64 + 0.5) * du;
+        let mut f = [0.0; BATCH];
+        for (fk, &(xk, _)) in f.iter_mut().zip(&GL8) {
+            *fk = (mid + 0.5 * du * xk).exp();
+        }
+        let gt_mid = integrand.temporal_road_psd(mid.exp());
+        let mut gt = [0.0; BATCH];
+        for (g, r) in gt.iter_mut().zip(road_ratio) {
+            *g = gt_mid * r;
+        }
+        let psd = integrand.psd_batch(&f, &gt)?;
+        for ((&(_, wi), fk), sk) in GL8.iter().zip(f).zip(psd) {
+            total += wi * 0.5 * du * fk * sk;
+        }
+    }
+    Ok(total)
 }
 
 #[cfg(test)]
@@ -211,7 +274,7 @@ mod tests {
                 let modal = spectral_rms(&sys, &road, w, DEFAULT_PANELS).unwrap();
                 let by_solve = Integrand::new(&sys, &road, w, FrequencyResponse::by_solve(&sys));
                 let solved = integrate(by_solve, DEFAULT_PANELS).unwrap();
-                assert!((modal / solved - 1.0).abs() < 1e-10, "{modal} vs {solved}");
+                assert!((modal / solved - 1.0).abs() < 1e-12, "{modal} vs {solved}");
             }
         }
     }

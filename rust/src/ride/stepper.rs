@@ -176,7 +176,8 @@ impl ModalStepper {
         let n = dense.n;
         let phi = DMatrix::from_column_slice(n, n, &dense.phi);
         let eig = Eigen::new(&phi).ok()?;
-        let (v, w, scale) = (&eig.vectors, eig.inverse.as_ref()?, &eig.scale);
+        let inverse = eig.inverse()?;
+        let (v, w, scale) = (&eig.vectors, &inverse, &eig.scale);
         let lam = &eig.values;
         // One representative (Im λ > 0) per pair, each real root; every Im λ < 0 needs its pair.
         let reps = eig.representatives()?;

@@ -66,15 +66,16 @@ pub struct FrequencyResponse {
 
 impl FrequencyResponse {
     pub fn new(sys: &RideSystem) -> Self {
-        let solve = HessenbergResponse::new(sys);
-        let modal = Residues::new(sys).filter(|r| r.agrees_with(&solve));
+        let scale = balance(&sys.a);
+        let solve = HessenbergResponse::new(sys, &scale);
+        let modal = Residues::new(sys, scale).filter(|r| r.agrees_with(&solve));
         FrequencyResponse { solve, modal }
     }
 
     /// The Hessenberg solve alone, whatever A (the reference the modal sum is checked against).
     pub fn by_solve(sys: &RideSystem) -> Self {
         FrequencyResponse {
-            solve: HessenbergResponse::new(sys),
+            solve: HessenbergResponse::new(sys, &balance(&sys.a)),
             modal: None,
         }
     }
@@ -98,7 +99,7 @@ impl FrequencyResponse {
     }
 
     /// The responses at [`BATCH`] frequencies at once (the modal sum runs them in lanes).
-    #[inline]
+    #[inline(always)]
     pub fn at_batch(
         &self,
         f: &[f64; BATCH],
@@ -117,119 +118,148 @@ impl FrequencyResponse {
     }
 }
 
-/// The residues r_{k,c} = (c V)_k (V⁻¹ B)_{k,c} and poles λ_k of H, structure of arrays. A
+/// The residues r_{k,c} = (c V)_k (V⁻¹ B)_{k,c} and poles λ_k of H, one record a pole. A
 /// conjugate pair is one term: r/(s − λ) + r̄/(s − λ̄) = (2 Re r · s − 2 Re(r λ̄)) /
 /// (s² − 2 Re λ · s + |λ|²), one reciprocal for both.
 struct Residues {
-    /// Real poles and their residues r_{k,c} at 4 k + c.
-    real_lam: Vec<f64>,
-    real_r_re: Vec<f64>,
-    real_r_im: Vec<f64>,
-    /// Pairs: |λ|², 2 Re λ, and per input −2 Re(r λ̄), 2 Re r at 4 k + c.
-    pair_norm: Vec<f64>,
-    pair_twice_re: Vec<f64>,
-    pair_alpha: Vec<f64>,
-    pair_beta: Vec<f64>,
+    reals: Vec<RealPole>,
+    pairs: Vec<PairPole>,
     d: [f64; 4],
 }
 
+/// A real pole λ and its residue per input.
+#[derive(Clone, Copy)]
+struct RealPole {
+    lam: f64,
+    r_re: [f64; 4],
+    r_im: [f64; 4],
+}
+
+/// A conjugate pair: |λ|², 2 Re λ, and per input α = −2 Re(r λ̄), β = 2 Re r.
+#[derive(Clone, Copy)]
+struct PairPole {
+    norm: f64,
+    twice_re: f64,
+    alpha: [f64; 4],
+    beta: [f64; 4],
+}
+
+/// Frequencies the modal sum runs in lanes (its 8 accumulators of 4 fill 8 vector registers).
+const LANES: usize = 4;
+
 impl Residues {
-    /// The residue form of `sys`, or None when A has no well-conditioned eigenvector basis
-    /// (κ₁(V) above [`crate::linear::MAX_EIGENVECTOR_CONDITION`]) or its spectrum is not in
-    /// conjugate pairs.
-    fn new(sys: &RideSystem) -> Option<Self> {
+    /// The residue form of `sys` (balanced by `scale`), or None when A has no
+    /// well-conditioned eigenvector basis (κ₁(V) above
+    /// [`crate::linear::MAX_EIGENVECTOR_CONDITION`]) or its spectrum is not in conjugate pairs.
+    fn new(sys: &RideSystem, scale: nalgebra::DVector<f64>) -> Option<Self> {
         let n = sys.a.nrows();
-        let eig = Eigen::new(&sys.a).ok().filter(Eigen::is_well_conditioned)?;
-        let (v, w, scale) = (&eig.vectors, eig.inverse.as_ref()?, &eig.scale);
+        let eig = Eigen::with_balance(&sys.a, scale)
+            .ok()
+            .filter(Eigen::is_well_conditioned)?;
+        let reps = eig.representatives()?;
+        // c D V, and V⁻¹ D⁻¹ B by one solve an input (V⁻¹ itself is not needed).
+        let cv = eig.modal_output(&sys.c);
+        let columns = sys.b.as_slice();
+        let wb = (0..4)
+            .map(|c| eig.modal_coordinates(&columns[c * n..(c + 1) * n]))
+            .collect::<Option<Vec<_>>>()?;
         let mut res = Residues {
-            real_lam: Vec::new(),
-            real_r_re: Vec::new(),
-            real_r_im: Vec::new(),
-            pair_norm: Vec::new(),
-            pair_twice_re: Vec::new(),
-            pair_alpha: Vec::new(),
-            pair_beta: Vec::new(),
+            reals: Vec::new(),
+            pairs: Vec::new(),
             d: sys.d,
         };
-        for (k, pair) in eig.representatives()? {
-            // In balanced coordinates: c D and D⁻¹ B.
-            let cv: Complex64 = (0..n).map(|i| v[(i, k)] * (sys.c[i] * scale[i])).sum();
+        for (k, pair) in reps {
             let lam = eig.values[k];
+            let r: [Complex64; 4] = std::array::from_fn(|c| cv[k] * wb[c][k]);
             if pair {
-                res.pair_norm.push(lam.norm_sqr());
-                res.pair_twice_re.push(2.0 * lam.re);
+                res.pairs.push(PairPole {
+                    norm: lam.norm_sqr(),
+                    twice_re: 2.0 * lam.re,
+                    alpha: r.map(|r| -2.0 * (r * lam.conj()).re),
+                    beta: r.map(|r| 2.0 * r.re),
+                });
             } else {
-                res.real_lam.push(lam.re);
-            }
-            for c in 0..4 {
-                let wb: Complex64 = (0..n).map(|i| w[(k, i)] * (sys.b[(i, c)] / scale[i])).sum();
-                let r = cv * wb;
-                if pair {
-                    res.pair_alpha.push(-2.0 * (r * lam.conj()).re);
-                    res.pair_beta.push(2.0 * r.re);
-                } else {
-                    res.real_r_re.push(r.re);
-                    res.real_r_im.push(r.im);
-                }
+                res.reals.push(RealPole {
+                    lam: lam.re,
+                    r_re: r.map(|r| r.re),
+                    r_im: r.map(|r| r.im),
+                });
             }
         }
         Some(res)
     }
 
-    /// H at the frequencies `f` (at most [`BATCH`]) into `out`: per pole, the frequencies in
-    /// lanes (one reciprocal and 4 complex products each), so the loop vectorizes.
-    #[inline]
+    /// H at the frequencies `f` into `out`, [`LANES`] frequencies at a time.
+    #[inline(always)]
     fn at_many<const K: usize>(&self, f: &[f64; K], out: &mut [[Complex64; 4]; K]) -> Result<()> {
-        let omega: [f64; K] = std::array::from_fn(|l| 2.0 * PI * f[l]);
-        let mut h_re = [[0.0; K]; 4];
-        let mut h_im = [[0.0; K]; 4];
-        let reals = self
-            .real_r_re
-            .chunks_exact(4)
-            .zip(self.real_r_im.chunks_exact(4));
-        for (lr, (rr, ri)) in self.real_lam.iter().zip(reals) {
-            for l in 0..K {
-                // 1 / (jω − λ) = (a − j b) / (a² + b²), a + j b = jω − λ.
-                let (a, b) = (-lr, omega[l]);
-                let inv = 1.0 / (a * a + b * b);
-                let (qr, qi) = (a * inv, -b * inv);
-                for c in 0..4 {
-                    h_re[c][l] += rr[c] * qr - ri[c] * qi;
-                    h_im[c][l] += rr[c] * qi + ri[c] * qr;
-                }
+        for (fs, os) in f.chunks(LANES).zip(out.chunks_mut(LANES)) {
+            // A short last chunk repeats its last frequency in the spare lanes.
+            let mut omega = [0.0; LANES];
+            for (l, w) in omega.iter_mut().enumerate() {
+                *w = 2.0 * PI * fs[l.min(fs.len() - 1)];
             }
-        }
-        let pairs = self.pair_norm.iter().zip(&self.pair_twice_re);
-        let numerators = self
-            .pair_alpha
-            .chunks_exact(4)
-            .zip(self.pair_beta.chunks_exact(4));
-        for ((norm, twice_re), (alpha, beta)) in pairs.zip(numerators) {
-            for l in 0..K {
-                // 1 / (|λ|² − ω² − j 2 Re λ ω), then times (α + j β ω) per input.
-                let (a, b) = (norm - omega[l] * omega[l], -twice_re * omega[l]);
-                let d2 = a * a + b * b;
-                // Far above every pole (ω² overflows) the term is 0, not ∞ · 0.
-                let inv = if d2.is_finite() { 1.0 / d2 } else { 0.0 };
-                let (qr, qi) = if d2.is_finite() {
-                    (a * inv, -b * inv)
-                } else {
-                    (0.0, 0.0)
-                };
-                for c in 0..4 {
-                    let (nr, ni) = (alpha[c], beta[c] * omega[l]);
-                    h_re[c][l] += nr * qr - ni * qi;
-                    h_im[c][l] += nr * qi + ni * qr;
+            let (h_re, h_im) = self.sum_lanes(&omega);
+            for (l, (o, &fl)) in os.iter_mut().zip(fs).enumerate() {
+                let mut finite = true;
+                for (c, z) in o.iter_mut().enumerate() {
+                    *z = Complex64::new(self.d[c] + h_re[c][l], h_im[c][l]);
+                    finite &= z.re.is_finite() & z.im.is_finite();
                 }
-            }
-        }
-        for (l, o) in out.iter_mut().enumerate() {
-            *o = std::array::from_fn(|c| Complex64::new(self.d[c] + h_re[c][l], h_im[c][l]));
-            if !o.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-                return Err(singular(f[l]));
+                if !finite {
+                    return Err(singular(fl));
+                }
             }
         }
         Ok(())
+    }
+
+    /// Σ_k r_k / (jω − λ_k) at [`LANES`] angular frequencies, per input, as (Re, Im)[input][lane]:
+    /// per pole one reciprocal a lane and 4 complex products, the lanes in vector registers.
+    #[inline(always)]
+    fn sum_lanes(&self, omega: &[f64; LANES]) -> ([[f64; LANES]; 4], [[f64; LANES]; 4]) {
+        let mut h_re = [[0.0; LANES]; 4];
+        let mut h_im = [[0.0; LANES]; 4];
+        for pole in &self.reals {
+            // 1 / (jω − λ) = (a − j b) / (a² + b²), a + j b = jω − λ.
+            let mut q_re = [0.0; LANES];
+            let mut q_im = [0.0; LANES];
+            for l in 0..LANES {
+                let (a, b) = (-pole.lam, omega[l]);
+                let inv = 1.0 / (a * a + b * b);
+                q_re[l] = a * inv;
+                q_im[l] = -b * inv;
+            }
+            for c in 0..4 {
+                let (rr, ri) = (pole.r_re[c], pole.r_im[c]);
+                for l in 0..LANES {
+                    h_re[c][l] += rr * q_re[l] - ri * q_im[l];
+                    h_im[c][l] += rr * q_im[l] + ri * q_re[l];
+                }
+            }
+        }
+        for pole in &self.pairs {
+            // 1 / (|λ|² − ω² − j 2 Re λ ω), then times (α + j β ω) per input.
+            let mut q_re = [0.0; LANES];
+            let mut q_im = [0.0; LANES];
+            for l in 0..LANES {
+                let (a, b) = (pole.norm - omega[l] * omega[l], -pole.twice_re * omega[l]);
+                let d2 = a * a + b * b;
+                // Far above every pole (ω² overflows) the term is 0, not ∞ · 0.
+                let finite = d2.is_finite();
+                let inv = 1.0 / d2;
+                q_re[l] = if finite { a * inv } else { 0.0 };
+                q_im[l] = if finite { -b * inv } else { 0.0 };
+            }
+            for c in 0..4 {
+                let (alpha, beta) = (pole.alpha[c], pole.beta[c]);
+                for l in 0..LANES {
+                    let ni = beta * omega[l];
+                    h_re[c][l] += alpha * q_re[l] - ni * q_im[l];
+                    h_im[c][l] += alpha * q_im[l] + ni * q_re[l];
+                }
+            }
+        }
+        (h_re, h_im)
     }
 
     /// Compare with the solve on log-spaced frequencies over the vehicle's modes (0.05 Hz to
@@ -270,9 +300,8 @@ struct HessenbergResponse {
 }
 
 impl HessenbergResponse {
-    fn new(sys: &RideSystem) -> Self {
+    fn new(sys: &RideSystem, scale: &nalgebra::DVector<f64>) -> Self {
         let n = sys.a.nrows();
-        let scale = balance(&sys.a);
         let mut ab = sys.a.clone();
         for i in 0..n {
             for j in 0..n {
@@ -302,53 +331,62 @@ impl HessenbergResponse {
     fn at(&self, f: f64, work: &mut Vec<Complex64>) -> Result<[Complex64; 4]> {
         let n = self.n;
         let s = Complex64::new(0.0, 2.0 * PI * f);
-        work.clear();
         work.resize(n * (n + 4), Complex64::new(0.0, 0.0));
         let (t, x) = work.split_at_mut(n * n);
-        for i in 0..n {
-            for j in i.saturating_sub(1)..n {
-                t[i * n + j] = Complex64::new(-self.h[i * n + j], 0.0);
+        // T = sI − H on and above the subdiagonal (nothing below it is ever read).
+        for (i, (row, h)) in t
+            .chunks_exact_mut(n)
+            .zip(self.h.chunks_exact(n))
+            .enumerate()
+        {
+            let from = i.saturating_sub(1);
+            for (tij, &hij) in row[from..].iter_mut().zip(&h[from..]) {
+                *tij = Complex64::new(-hij, 0.0);
             }
-            t[i * n + i] += s;
-            for k in 0..4 {
-                x[i * 4 + k] = Complex64::new(self.qb[i * 4 + k], 0.0);
-            }
+            row[i] += s;
+        }
+        for (xi, &b) in x.iter_mut().zip(&self.qb) {
+            *xi = Complex64::new(b, 0.0);
         }
         // Gaussian elimination of the one subdiagonal entry per column, with row pivoting.
         for k in 0..n.saturating_sub(1) {
-            if t[(k + 1) * n + k].norm_sqr() > t[k * n + k].norm_sqr() {
-                for j in k..n {
-                    t.swap(k * n + j, (k + 1) * n + j);
-                }
-                for c in 0..4 {
-                    x.swap(k * 4 + c, (k + 1) * 4 + c);
-                }
+            let (upper, lower) = t.split_at_mut((k + 1) * n);
+            let (row_k, next) = (&mut upper[k * n..], &mut lower[..n]);
+            let (x_upper, x_lower) = x.split_at_mut((k + 1) * 4);
+            let (x_k, x_next) = (&mut x_upper[k * 4..], &mut x_lower[..4]);
+            if next[k].norm_sqr() > row_k[k].norm_sqr() {
+                row_k[k..].swap_with_slice(&mut next[k..]);
+                x_k.swap_with_slice(x_next);
             }
-            let pivot = t[k * n + k];
+            let pivot = row_k[k];
             if pivot.norm_sqr() == 0.0 {
                 return Err(singular(f));
             }
-            let m = t[(k + 1) * n + k] / pivot;
-            for j in k + 1..n {
-                let v = t[k * n + j];
-                t[(k + 1) * n + j] -= m * v;
+            let m = next[k] / pivot;
+            for (a, &b) in next[k + 1..].iter_mut().zip(&row_k[k + 1..]) {
+                *a -= m * b;
             }
-            for c in 0..4 {
-                let v = x[k * 4 + c];
-                x[(k + 1) * 4 + c] -= m * v;
+            for (a, &b) in x_next.iter_mut().zip(x_k.iter()) {
+                *a -= m * b;
             }
         }
+        // Back substitution, the four inputs together.
         for i in (0..n).rev() {
-            let pivot = t[i * n + i];
+            let row = &t[i * n..(i + 1) * n];
+            let pivot = row[i];
             if pivot.norm_sqr() == 0.0 {
                 return Err(singular(f));
             }
-            for c in 0..4 {
-                let mut acc = x[i * 4 + c];
-                for j in i + 1..n {
-                    acc -= t[i * n + j] * x[j * 4 + c];
+            let (x_head, x_tail) = x.split_at_mut((i + 1) * 4);
+            let x_i = &mut x_head[i * 4..];
+            let mut acc = [x_i[0], x_i[1], x_i[2], x_i[3]];
+            for (tij, x_j) in row[i + 1..].iter().zip(x_tail.chunks_exact(4)) {
+                for (a, xjc) in acc.iter_mut().zip(x_j) {
+                    *a -= tij * xjc;
                 }
-                x[i * 4 + c] = acc / pivot;
+            }
+            for (xic, a) in x_i.iter_mut().zip(acc) {
+                *xic = a / pivot;
             }
         }
         let mut out = [Complex64::new(0.0, 0.0); 4];

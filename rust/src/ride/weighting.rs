@@ -125,6 +125,27 @@ pub fn gain_squared_of(sections: &[Section], f: f64) -> f64 {
         .product()
 }
 
+/// [`gain_squared_of`] at `K` frequencies at once: the sections outside, the frequencies in
+/// lanes (each frequency sees the same operations in the same order, so the same value).
+#[inline(always)]
+pub fn gain_squared_many<const K: usize>(sections: &[Section], f: &[f64; K]) -> [f64; K] {
+    let mut w = [0.0; K];
+    let mut w2 = [0.0; K];
+    for k in 0..K {
+        w[k] = 2.0 * PI * f[k];
+        w2[k] = w[k] * w[k];
+    }
+    let mut gain = [1.0; K];
+    for (b, a) in sections {
+        for k in 0..K {
+            let (nr, ni) = (b[2] - b[0] * w2[k], b[1] * w[k]);
+            let (dr, di) = (a[2] - a[0] * w2[k], a[1] * w[k]);
+            gain[k] *= (nr * nr + ni * ni) / (dr * dr + di * di);
+        }
+    }
+    gain
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -150,6 +171,7 @@ mod tests {
                     (got / want - 1.0).abs() < 1e-14,
                     "{w:?} {f}: {got} vs {want}"
                 );
+                assert_eq!(gain_squared_many(&sections, &[f, 1.0])[0], got);
             }
         }
     }
