@@ -6,8 +6,9 @@ Each row times kds and the strongest NumPy baseline in the same run (min and med
 ``--repeat`` runs) and prints their agreement:
 
 1. Spectral ride RMS, VKDS, class C, 90 km/h, Wk: kds (modal residue sum on one
-   eigen-decomposition) against NumPy ``eig(A)`` + modal superposition at the same 2048
-   Gauss–Legendre nodes, vectorized over the nodes.
+   eigen-decomposition; through ``ride.rms_acceleration`` and the core call alone) against
+   NumPy ``eig(A)`` + modal superposition at the same 2048 Gauss–Legendre nodes, vectorized
+   over the nodes (``baselines/numpy_freq.py``: BLAS matmul and einsum), all timed in turn.
 2. log|det(sI − Â(s))| on a 200 × 200 grid, lumped lines: kds (Σ log|s − λ| − Σ log|s − p|,
    2 threads and 1) against NumPy: eigenvalues of A once, then the same sums vectorized.
 3. Certified det search, VKDS 0–30 Hz, against ``numpy.linalg.eig(A)`` (uncertified).
@@ -26,6 +27,8 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from baselines import numpy_freq as nf
+from baselines.timing import Timing
 
 import kds
 from kds import _core, modal, ride, road
@@ -54,46 +57,57 @@ def row(name: str, kds_t: tuple[float, float], base_t: tuple[float, float], note
     )
 
 
-def gauss_legendre_nodes(f_lo: float, f_hi: float, panels: int) -> tuple[np.ndarray, np.ndarray]:
-    """The spectral integral's nodes and weights: 8-point Gauss–Legendre on log panels."""
-    x, w = np.polynomial.legendre.leggauss(8)
-    du = (np.log(f_hi) - np.log(f_lo)) / panels
-    mid = np.log(f_lo) + (np.arange(panels) + 0.5) * du
-    f = np.exp(mid[:, None] + 0.5 * du * x[None, :]).ravel()
-    weights = (0.5 * du * w[None, :] * np.ones((panels, 1))).ravel() * f
-    return f, weights
+def interleaved(fns: dict[str, Callable[[], float]], repeat: int) -> dict[str, Timing]:
+    """Min and median of ``repeat`` calls of each function, taken in turn (one call of each a
+    round, after an untimed round), so that a change in the machine's load falls on all alike."""
+    times: dict[str, list[float]] = {name: [] for name in fns}
+    results = {name: fn() for name, fn in fns.items()}
+    for _ in range(repeat):
+        for name, fn in fns.items():
+            t0 = time.perf_counter()
+            results[name] = fn()
+            times[name].append(time.perf_counter() - t0)
+    return {
+        name: Timing(min(t), statistics.median(t), repeat, results[name])
+        for name, t in times.items()
+    }
 
 
 def spectral_row(vehicle: kds.Vehicle, repeat: int) -> None:
+    """kds against NumPy's eig + modal superposition at kds' 2048 nodes: with the nodes'
+    weighting, road PSD and delay computed outside the timed call (the strongest: only the
+    vehicle-dependent work is timed), two ways of the (nodes × modes) @ (modes × inputs)
+    product, and with everything inside; all timed in turn, the values compared."""
     speed = 90.0
-    v = speed / 3.6
-    lo, hi = road.BAND
-    f, weights = gauss_legendre_nodes(lo * v, hi * v, _core.RIDE_SPECTRAL_PANELS)
-    spec = road.spectrum("C")
-    w2 = np.abs(ride.weighting("Wk", f)) ** 2
-    gt = spec(f / v) / v
-    delay = np.exp(-2j * np.pi * f * (vehicle.a + vehicle.b) / v)
-    nq = 11
-
-    def numpy_modal() -> float:
-        lin = vehicle.linearize()
-        c, d, b4 = lin.A[nq], lin.B[nq, :4], lin.B[:, :4]
-        lam, vec = np.linalg.eig(lin.A)
-        residues = (c @ vec)[:, None] * np.linalg.solve(vec, b4)
-        h = (1.0 / (2j * np.pi * f[:, None] - lam[None, :])) @ residues + d[None, :]
-        hl, hr = h[:, 0] + h[:, 2] * delay, h[:, 1] + h[:, 3] * delay
-        return float(np.sqrt(np.sum(weights * w2 * gt * (abs(hl) ** 2 + abs(hr) ** 2))))
-
-    def kds_spectral() -> float:
-        return ride.rms_acceleration(vehicle, "C", speed, "Wk").value
-
-    a, b = kds_spectral(), numpy_modal()
-    row(
-        "spectral ride RMS (C, 90 km/h, Wk, 2048 nodes)",
-        timings(kds_spectral, repeat),
-        timings(numpy_modal, repeat),
-        f"RMS {a:.12f} vs {b:.12f} (relative difference {abs(a / b - 1):.1e})",
+    linear = nf.LinearVehicle.of(vehicle)
+    road_c = road.at_speed("C", speed)
+    nodes = nf.SpectralNodes.of(linear, "C", speed, "Wk")
+    fns: dict[str, Callable[[], float]] = {
+        "kds ride.rms_acceleration": lambda: ride.rms_acceleration(vehicle, "C", speed, "Wk").value,
+        "kds core (_core.ride_spectral_rms)": lambda: _core.ride_spectral_rms(
+            vehicle.core, road_c, weighting="Wk"
+        ),
+        "NumPy eig + BLAS matmul, node factors ready": lambda: nf.spectral_rms_at(
+            linear, nodes, "matmul"
+        ),
+        "NumPy eig + einsum, node factors ready": lambda: nf.spectral_rms_at(
+            linear, nodes, "einsum"
+        ),
+        "NumPy eig + BLAS matmul, all of it": lambda: nf.spectral_rms(linear, "C", speed, "Wk"),
+    }
+    timings_ = interleaved(fns, max(repeat, 5))
+    kds_t = timings_["kds ride.rms_acceleration"]
+    print(
+        f"spectral ride RMS (C, 90 km/h, Wk, 2048 nodes), {timings_[next(iter(fns))].repeat} "
+        f"rounds in turn; {load()}"
     )
+    for name, t in timings_.items():
+        diff = abs(t.result / kds_t.result - 1)
+        print(
+            f"  {name}: min {t.best * 1e3:.3f} ms, median {t.median * 1e3:.3f} ms; "
+            f"/ kds {t.best / kds_t.best:.2f} (min), {t.median / kds_t.median:.2f} (median); "
+            f"RMS {t.result:.12f} (relative difference {diff:.1e})"
+        )
 
 
 def landscape_row(vehicle: kds.Vehicle, repeat: int) -> None:

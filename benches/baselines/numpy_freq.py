@@ -2,7 +2,8 @@
 
 - :func:`spectral_rms`: the ride RMS by modal superposition, H(s) = d + Σ_k (c v_k)(w_k B)/(s − λ_k)
   with A = V Λ V⁻¹, at the frequency nodes kds uses (``RIDE_SPECTRAL_PANELS`` log-spaced panels of
-  8 Gauss–Legendre nodes over the road band).
+  8 Gauss–Legendre nodes over the road band); :func:`spectral_rms_at` the same on nodes whose
+  weighting, road PSD and delay are computed beforehand (:class:`SpectralNodes`).
 - :func:`log_abs_det`: the lumped landscape log|det(sI − Â(s))| = Σ log|s − λ_k(A)| −
   Σ log|s − p_j|. Eliminating the line flows and accumulator pressures from the 32×32 A (a Schur
   complement) gives det(sI − A) = det(sI − A_ll) · det(sI − Â(s)), A_ll the 6×6 block of those
@@ -60,29 +61,70 @@ class LinearVehicle:
         return cls(lin.A, lin.B, lin.M.shape[0], wheelbase, poles)
 
 
+@dataclass(frozen=True)
+class SpectralNodes:
+    """What the spectral integrand needs at each node and does not take from the vehicle's
+    modes: frequencies f (Hz), quadrature weights, s = j2πf, the rear delay e^{−sτ}, and
+    |W|² G_t (weighting times road PSD). Computed once, a study's many vehicles reuse it."""
+
+    f: np.ndarray
+    weights: np.ndarray
+    s: np.ndarray
+    delay: np.ndarray
+    road_weighted: np.ndarray
+
+    @classmethod
+    def of(
+        cls,
+        vehicle: LinearVehicle,
+        road_class: str,
+        speed_kmh: float,
+        weighting: str | None = "Wk",
+    ) -> SpectralNodes:
+        f, weights = spectral_nodes(speed_kmh)
+        s = 2j * np.pi * f
+        v = speed_kmh / 3.6
+        gd0, n0, w = road.CLASSES[road_class], road.N0, _core.ROAD_WAVINESS
+        g_t = gd0 * (f / v / n0) ** (-w) / v
+        w2 = np.ones_like(f) if weighting is None else np.abs(ride.weighting(weighting, f)) ** 2
+        return cls(f, weights, s, np.exp(-s * vehicle.wheelbase / v), w2 * g_t)
+
+
 def spectral_rms(
-    vehicle: LinearVehicle, road_class: str, speed_kmh: float, weighting: str | None = "Wk"
+    vehicle: LinearVehicle,
+    road_class: str,
+    speed_kmh: float,
+    weighting: str | None = "Wk",
+    product: str = "matmul",
 ) -> float:
     """RMS vertical acceleration (m/s²) of the CG on an ISO 8608 road, left and right tracks
-    independent: one ``eig(A)``, then the four frequency responses at every node at once."""
+    independent: the nodes' factors (:class:`SpectralNodes`), then :func:`spectral_rms_at`."""
+    nodes = SpectralNodes.of(vehicle, road_class, speed_kmh, weighting)
+    return spectral_rms_at(vehicle, nodes, product)
+
+
+def spectral_rms_at(vehicle: LinearVehicle, nodes: SpectralNodes, product: str = "matmul") -> float:
+    """The RMS on nodes whose vehicle-independent factors are ready: one ``eig(A)``, then the
+    four frequency responses at every node at once.
+
+    ``product`` is how the (nodes × modes) matrix of 1/(s − λ) meets the (modes × 4) residues:
+    ``"matmul"`` (BLAS zgemm, the faster here) or ``"einsum"`` (NumPy's own loop)."""
     nq, a, b = vehicle.n_q, vehicle.a, vehicle.b[:, :4]
     c, d = a[nq], vehicle.b[nq, :4]  # z̈_s = A[z̈_s] x + B[z̈_s] u
     lam, vecs = np.linalg.eig(a)
     c_modal = c @ vecs
     b_modal = np.linalg.solve(vecs, b)
-    f, weights = spectral_nodes(speed_kmh)
-    s = 2j * np.pi * f
-    # einsum, not BLAS: a threaded zgemm this small costs more in wake-ups than in work.
-    h = np.einsum("fk,kj->fj", 1.0 / (s[:, None] - lam[None, :]), c_modal[:, None] * b_modal)
+    resolvent, residues = 1.0 / (nodes.s[:, None] - lam[None, :]), c_modal[:, None] * b_modal
+    if product == "matmul":
+        h = resolvent @ residues
+    elif product == "einsum":
+        h = np.einsum("fk,kj->fj", resolvent, residues)
+    else:
+        raise ValueError(f"product must be 'matmul' or 'einsum', got {product!r}")
     h += d[None, :]
-    v = speed_kmh / 3.6
-    delay = np.exp(-s * vehicle.wheelbase / v)
-    h_left, h_right = h[:, 0] + h[:, 2] * delay, h[:, 1] + h[:, 3] * delay
-    gd0, n0, w = road.CLASSES[road_class], road.N0, _core.ROAD_WAVINESS
-    g_t = gd0 * (f / v / n0) ** (-w) / v
-    w2 = np.ones_like(f) if weighting is None else np.abs(ride.weighting(weighting, f)) ** 2
-    psd = w2 * g_t * (np.abs(h_left) ** 2 + np.abs(h_right) ** 2)
-    return float(np.sqrt(np.sum(weights * psd)))
+    h_left, h_right = h[:, 0] + h[:, 2] * nodes.delay, h[:, 1] + h[:, 3] * nodes.delay
+    psd = nodes.road_weighted * (np.abs(h_left) ** 2 + np.abs(h_right) ** 2)
+    return float(np.sqrt(np.sum(nodes.weights * psd)))
 
 
 def line_poles(vehicle: kds.Vehicle) -> np.ndarray:

@@ -643,6 +643,25 @@ mod tests {
                 assert!((back[(i, j)] - want).norm() < 1e-12 * (1.0 + want.abs()));
             }
         }
+        // The LU solve equals V⁻¹ D⁻¹ x, and κ₁ is ‖V‖₁ ‖V⁻¹‖₁ of the explicit V V⁻¹ = I pair.
+        let x = [0.3, -2.0, 7.5];
+        let y = eig.modal_coordinates(&x).unwrap();
+        let norm1 = |m: &DMatrix<Complex64>| {
+            (0..3)
+                .map(|j| (0..3).map(|i| m[(i, j)].norm()).sum::<f64>())
+                .fold(0.0, f64::max)
+        };
+        let identity = &eig.vectors * &w;
+        for i in 0..3 {
+            let want: Complex64 = (0..3).map(|j| w[(i, j)] * (x[j] / eig.scale[j])).sum();
+            assert!((y[i] - want).norm() < 1e-13 * (1.0 + want.norm()), "{i}");
+            for j in 0..3 {
+                let delta = if i == j { 1.0 } else { 0.0 };
+                assert!((identity[(i, j)] - delta).norm() < 1e-14);
+            }
+        }
+        let kappa = norm1(&eig.vectors) * norm1(&w);
+        assert!((eig.condition / kappa - 1.0).abs() < 1e-12, "{} {kappa}", eig.condition);
         // A Jordan block has one eigenvector: κ(V) is enormous or infinite.
         let jordan = DMatrix::from_row_slice(2, 2, &[-1.0, 1.0, 0.0, -1.0]);
         assert!(!Eigen::new(&jordan).unwrap().is_well_conditioned());

@@ -532,6 +532,13 @@ fn ride_spectral_rms(
 ) -> PyResult<f64> {
     let w = weighting_of(weighting)?;
     let sys = RideSystem::new(&model.inner, point).map_err(to_pyerr)?;
+    if panels <= DEFAULT_PANELS {
+        // Half a millisecond of work: a call thread (what lets a long call answer Ctrl-C) costs
+        // a tenth of that to start, and more when it waits for a core of a busy machine.
+        return py
+            .detach(|| spectral_rms(&sys, &road.inner, w, panels))
+            .map_err(to_pyerr);
+    }
     interruptible(py, || spectral_rms(&sys, &road.inner, w, panels))
 }
 
