@@ -661,7 +661,11 @@ mod tests {
             }
         }
         let kappa = norm1(&eig.vectors) * norm1(&w);
-        assert!((eig.condition / kappa - 1.0).abs() < 1e-12, "{} {kappa}", eig.condition);
+        assert!(
+            (eig.condition / kappa - 1.0).abs() < 1e-12,
+            "{} {kappa}",
+            eig.condition
+        );
         // A Jordan block has one eigenvector: κ(V) is enormous or infinite.
         let jordan = DMatrix::from_row_slice(2, 2, &[-1.0, 1.0, 0.0, -1.0]);
         assert!(!Eigen::new(&jordan).unwrap().is_well_conditioned());

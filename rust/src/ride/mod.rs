@@ -35,5 +35,5 @@ pub use monte_carlo::{
 };
 pub use spectral::{output_psd, spectral_rms, DEFAULT_PANELS};
 pub use stepper::{ModalStepper, RideStepper, Stepper};
-pub use system::{slowest_decay_time, FrequencyResponse, RideSystem};
+pub use system::{slowest_decay_time, FrequencyResponse, Responses, RideSystem};
 pub use weighting::Weighting;

@@ -96,7 +96,8 @@ impl<'a> Integrand<'a> {
         self.road.psd.at(f / self.road.speed) / self.road.speed
     }
 
-    /// S_y at the [`BATCH`] frequencies `f` of a panel, where the road's PSD is `gt`.
+    /// S_y at the [`BATCH`] frequencies `f` of a panel, where the road's PSD is `gt`: the
+    /// arithmetic in lanes over the frequencies, as [`Integrand::combine`] does it for one.
     #[inline(always)]
     fn psd_batch(&mut self, f: &[f64; BATCH], gt: &[f64; BATCH]) -> Result<[f64; BATCH]> {
         for &fk in f {
@@ -104,9 +105,24 @@ impl<'a> Integrand<'a> {
         }
         let h = self.response.at_batch(f, &mut self.work)?;
         let w2 = gain_squared_many(&self.sections, f);
+        let (mut delay_re, mut delay_im) = ([0.0; BATCH], [0.0; BATCH]);
+        let mut gamma = [0.0; BATCH];
+        for k in 0..BATCH {
+            let delay = Complex64::from_polar(1.0, -2.0 * PI * f[k] * self.delay);
+            (delay_re[k], delay_im[k]) = (delay.re, delay.im);
+            gamma[k] = self.road.gamma(f[k] / self.road.speed);
+        }
         let mut out = [0.0; BATCH];
         for k in 0..BATCH {
-            out[k] = self.combine(f[k], &h[k], w2[k], gt[k]);
+            // h_L = H_A + H_C e^{−jωτ}, h_R = H_B + H_D e^{−jωτ}.
+            let (dr, di) = (delay_re[k], delay_im[k]);
+            let hl_re = h.re[0][k] + (h.re[2][k] * dr - h.im[2][k] * di);
+            let hl_im = h.im[0][k] + (h.re[2][k] * di + h.im[2][k] * dr);
+            let hr_re = h.re[1][k] + (h.re[3][k] * dr - h.im[3][k] * di);
+            let hr_im = h.im[1][k] + (h.re[3][k] * di + h.im[3][k] * dr);
+            let cross = hl_re * hr_re - hl_im * -hr_im;
+            let tracks = (hl_re * hl_re + hl_im * hl_im) + (hr_re * hr_re + hr_im * hr_im);
+            out[k] = w2[k] * gt[k] * (tracks + 2.0 * gamma[k] * cross);
         }
         for (&o, &fk) in out.iter().zip(f) {
             self.finite(fk, o)?;

@@ -90,9 +90,10 @@ impl FrequencyResponse {
     pub fn at(&self, f: f64, work: &mut Vec<Complex64>) -> Result<[Complex64; 4]> {
         match &self.modal {
             Some(modal) => {
-                let mut h = [[Complex64::new(0.0, 0.0); 4]; 1];
-                modal.at_many(&[f], &mut h)?;
-                Ok(h[0])
+                let h = modal.at_many(&[f])?;
+                Ok(std::array::from_fn(|c| {
+                    Complex64::new(h.re[c][0], h.im[c][0])
+                }))
             }
             None => self.solve.at(f, work),
         }
@@ -104,17 +105,36 @@ impl FrequencyResponse {
         &self,
         f: &[f64; BATCH],
         work: &mut Vec<Complex64>,
-    ) -> Result<[[Complex64; 4]; BATCH]> {
-        let mut h = [[Complex64::new(0.0, 0.0); 4]; BATCH];
+    ) -> Result<Responses<BATCH>> {
         match &self.modal {
-            Some(modal) => modal.at_many(f, &mut h)?,
+            Some(modal) => modal.at_many(f),
             None => {
-                for (hk, &fk) in h.iter_mut().zip(f) {
-                    *hk = self.solve.at(fk, work)?;
+                let mut h = Responses::zero();
+                for (k, &fk) in f.iter().enumerate() {
+                    for (c, z) in self.solve.at(fk, work)?.into_iter().enumerate() {
+                        (h.re[c][k], h.im[c][k]) = (z.re, z.im);
+                    }
                 }
+                Ok(h)
             }
         }
-        Ok(h)
+    }
+}
+
+/// H at `K` frequencies, real and imaginary parts apart: `re[c][k]` + j `im[c][k]` is the
+/// response to input c at frequency k (the layout the modal sum's lanes produce).
+#[derive(Clone, Copy, Debug)]
+pub struct Responses<const K: usize> {
+    pub re: [[f64; K]; 4],
+    pub im: [[f64; K]; 4],
+}
+
+impl<const K: usize> Responses<K> {
+    fn zero() -> Self {
+        Responses {
+            re: [[0.0; K]; 4],
+            im: [[0.0; K]; 4],
+        }
     }
 }
 
@@ -189,28 +209,35 @@ impl Residues {
         Some(res)
     }
 
-    /// H at the frequencies `f` into `out`, [`LANES`] frequencies at a time.
+    /// H at the frequencies `f`, [`LANES`] frequencies at a time.
     #[inline(always)]
-    fn at_many<const K: usize>(&self, f: &[f64; K], out: &mut [[Complex64; 4]; K]) -> Result<()> {
-        for (fs, os) in f.chunks(LANES).zip(out.chunks_mut(LANES)) {
+    fn at_many<const K: usize>(&self, f: &[f64; K]) -> Result<Responses<K>> {
+        let mut out = Responses::zero();
+        for start in (0..K).step_by(LANES) {
+            let len = LANES.min(K - start);
             // A short last chunk repeats its last frequency in the spare lanes.
             let mut omega = [0.0; LANES];
             for (l, w) in omega.iter_mut().enumerate() {
-                *w = 2.0 * PI * fs[l.min(fs.len() - 1)];
+                *w = 2.0 * PI * f[start + l.min(len - 1)];
             }
             let (h_re, h_im) = self.sum_lanes(&omega);
-            for (l, (o, &fl)) in os.iter_mut().zip(fs).enumerate() {
-                let mut finite = true;
-                for (c, z) in o.iter_mut().enumerate() {
-                    *z = Complex64::new(self.d[c] + h_re[c][l], h_im[c][l]);
-                    finite &= z.re.is_finite() & z.im.is_finite();
-                }
-                if !finite {
-                    return Err(singular(fl));
+            for c in 0..4 {
+                for l in 0..len {
+                    out.re[c][start + l] = self.d[c] + h_re[c][l];
+                    out.im[c][start + l] = h_im[c][l];
                 }
             }
         }
-        Ok(())
+        let mut finite = [true; K];
+        for c in 0..4 {
+            for k in 0..K {
+                finite[k] &= out.re[c][k].is_finite() & out.im[c][k].is_finite();
+            }
+        }
+        match finite.iter().position(|&ok| !ok) {
+            Some(k) => Err(singular(f[k])),
+            None => Ok(out),
+        }
     }
 
     /// Σ_k r_k / (jω − λ_k) at [`LANES`] angular frequencies, per input, as (Re, Im)[input][lane]:
@@ -273,13 +300,11 @@ impl Residues {
         let (mut err, mut peak) = (0.0f64, 0.0f64);
         for k in 0..checks {
             let f = 0.05 * 1e5f64.powf(k as f64 / (checks - 1) as f64);
-            let mut m = [[Complex64::new(0.0, 0.0); 4]; 1];
-            let (Ok(()), Ok(h)) = (self.at_many(&[f], &mut m), solve.at(f, &mut work)) else {
+            let (Ok(m), Ok(h)) = (self.at_many(&[f]), solve.at(f, &mut work)) else {
                 return false;
             };
-            let m = m[0];
-            for (a, b) in m.iter().zip(&h) {
-                err = err.max((a - b).norm());
+            for (c, b) in h.iter().enumerate() {
+                err = err.max((Complex64::new(m.re[c][0], m.im[c][0]) - b).norm());
                 peak = peak.max(b.norm());
             }
         }
