@@ -2,8 +2,9 @@
 //! VKDS at the CG, class C, 90 km/h, Wk, the default 256 panels × 8 nodes.
 //!
 //! `cargo bench --bench spectral [-- REPEATS]` prints min and median µs of each stage and of
-//! the whole `spectral_rms`; `valgrind --tool=callgrind target/release/deps/spectral-* 1`
-//! counts one call's instructions (the stages are run once each before it).
+//! the whole `spectral_rms` (`-- REPEATS --only`: the whole call alone, for `perf record`);
+//! `valgrind --tool=callgrind target/release/deps/spectral-* 1` counts one call's instructions
+//! (with the model's construction and linearization).
 use kds::linear::Eigen;
 use kds::ride::{spectral_rms, FrequencyResponse, RideSystem, Weighting, DEFAULT_PANELS};
 use kds::road::{Road, SpatialPsd, BAND};
@@ -48,31 +49,19 @@ fn main() {
     }
     let n = sys.a.nrows();
     let ab = faer::Mat::<f64>::from_fn(n, n, |i, j| sys.a[(i, j)]);
-    let eig = Eigen::new(&sys.a).expect("eig");
-    for (name, (min, median)) in [
-        ("balance", time(repeats, || kds::linear::balance(&sys.a))),
-        (
-            "faer evd",
-            time(repeats, || {
-                faer::linalg::solvers::Eigen::new_from_real(ab.as_ref()).map(|_| ())
-            }),
-        ),
-        (
-            "faer eigvals",
-            time(repeats, || ab.eigenvalues().map(|_| ())),
-        ),
-        ("nalgebra lu", time(repeats, || eig.vectors.clone().lu())),
-        (
-            "nalgebra lu inverse",
-            time(repeats, || eig.vectors.clone().lu().try_inverse()),
-        ),
-        (
-            "nalgebra hessenberg",
-            time(repeats, || sys.a.clone().hessenberg().unpack()),
-        ),
-    ] {
-        println!("{name:48} min {min:8.1} µs, median {median:8.1} µs");
-    }
+    // The eigen-decomposition alone (faer, no balancing): the floor under `Eigen::new`.
+    let evd = time(repeats, || {
+        faer::linalg::solvers::Eigen::new_from_real(ab.as_ref()).map(|_| ())
+    });
+    println!(
+        "{:48} min {:8.1} µs, median {:8.1} µs",
+        "faer eigen-decomposition of A", evd.0, evd.1
+    );
+    let balancing = time(repeats, || kds::linear::balance(&sys.a));
+    println!(
+        "{:48} min {:8.1} µs, median {:8.1} µs",
+        "balance", balancing.0, balancing.1
+    );
     let stages: [(&str, (f64, f64)); 5] = [
         (
             "RideSystem::new (linearize)",
