@@ -229,9 +229,9 @@ impl Residues {
             }
         }
         let mut finite = [true; K];
-        for c in 0..4 {
-            for k in 0..K {
-                finite[k] &= out.re[c][k].is_finite() & out.im[c][k].is_finite();
+        for (re, im) in out.re.iter().zip(&out.im) {
+            for ((ok, a), b) in finite.iter_mut().zip(re).zip(im) {
+                *ok &= a.is_finite() & b.is_finite();
             }
         }
         match finite.iter().position(|&ok| !ok) {
