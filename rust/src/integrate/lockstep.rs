@@ -250,10 +250,10 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
         }
     }
     check_lanes::<W, N, E>(&c, &lanes, &mut x, &mut checkpoint, steps, dt, &mut failed);
-    let mut recorders = recorders.into_iter();
-    Ok(std::array::from_fn(|l| {
-        let mut traj = recorders.next().expect("one recorder per lane").traj;
-        match failed[l].take() {
+    let mut failed_lanes = failed.into_iter();
+    Ok(recorders.map(|recorder| {
+        let mut traj = recorder.traj;
+        match failed_lanes.next().flatten() {
             Some(error) => Err(error),
             None => {
                 traj.stats = Stats {
