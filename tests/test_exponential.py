@@ -56,6 +56,37 @@ def test_no_step_crosses_an_input_sample() -> None:
         assert error < tolerance * response, (dt, error, response)
 
 
+def test_error_control_from_rest_rides_over_a_late_bump() -> None:
+    """Without ``dt`` the step is error-controlled: from rest the estimate is zero and the
+    step grows, yet every sample of the road still ends a step (SciPy's LSODA trap)."""
+    v = kds.Vehicle.paper()
+    t = np.array([0.0, 4.0, 4.01, 4.02, 8.0])
+    scenario = scenarios.from_series(t, road={"A": [0.0, 0.0, 0.02, 0.0, 0.0]})
+    rk4 = v.simulate(scenario, method="rk4", dt=2.5e-5, sample_dt=0.01)
+    exp = v.simulate(scenario, method="exponential", sample_dt=0.01)
+    assert exp.options is not None and exp.options.dt is None
+    response = np.max(np.abs(rk4["deflection_A"]))
+    assert response > 1e-4
+    error = np.max(np.abs(exp["deflection_A"] - rk4["deflection_A"]))
+    assert error < 1e-5 * response, (error, response, exp.stats)
+    # Long steps on the quiet stretches, short ones where the bump rings.
+    assert exp.stats["dt_max"] >= 0.25 and exp.stats["dt_min"] <= 0.01, exp.stats
+
+
+def test_a_tighter_tolerance_takes_more_steps_and_lands_closer() -> None:
+    v = kds.Vehicle.paper()
+    scenario = scenarios.fishhook()
+    rk4 = v.simulate(scenario, method="rk4", dt=2.5e-5)
+    peak = np.max(np.abs(rk4["roll"]))
+    errors, steps = [], []
+    for rtol in (1e-3, 1e-4, 1e-6):
+        exp = v.simulate(scenario, method="exponential", rtol=rtol)
+        errors.append(np.max(np.abs(exp["roll"] - rk4["roll"])) / peak)
+        steps.append(exp.stats["steps"])
+    assert steps == sorted(steps) and steps[0] < steps[-1], steps
+    assert errors[-1] < 1e-6 and errors[-1] < errors[0], errors
+
+
 def test_a_finely_sampled_input_is_not_refused_for_a_long_step() -> None:
     """RK4 refuses an input sampled over 100 times finer than its step (it would read only
     every 100th sample); the exponential method ends a step at each sample, so it uses them."""

@@ -54,6 +54,6 @@ def test_the_options_travel_with_the_result() -> None:
     r = kds.Vehicle.paper().simulate(scenarios.fishhook(duration=0.5), method="exponential")
     assert r.options is not None
     assert r.options.method == "exponential"
-    assert r.options.dt == kds._core.DEFAULT_EXPONENTIAL_DT
+    assert r.options.dt is None  # no step given: the error-controlled exponential method
     back = pickle.loads(pickle.dumps(r))
     assert back.options == r.options

@@ -8,7 +8,6 @@ import numpy.typing as npt
 
 # Every name the extension exports (PyO3 builds the runtime __all__ from them).
 __all__ = [
-    "DEFAULT_EXPONENTIAL_DT",
     "DEFAULT_MAX_STEPS",
     "DEFAULT_MEMORY_LIMIT",
     "DEFAULT_RTOL",
@@ -361,7 +360,6 @@ DYNAMICS: list[str]
 DEFAULT_MAX_STEPS: int
 DEFAULT_SAMPLE_DT: float
 DEFAULT_RTOL: float
-DEFAULT_EXPONENTIAL_DT: float
 RK4_STEPS: list[float]
 GRAVITY: float
 ENERGY_CHANNELS: list[str]

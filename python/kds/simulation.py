@@ -18,12 +18,14 @@ The integration runs in the Rust core (``kds._core``), the GIL released:
   part about equilibrium — where the stiff, nearly undamped 1.7 kHz modes are — and the
   piecewise-linear input integrated exactly (matrix exponential and φ-functions), only the
   small nonlinear remainder by the Runge–Kutta stages, so the step is set by the mechanical
-  time scale, not the RK4 stability limit. Steps of ``dt`` (default
-  ``DEFAULT_EXPONENTIAL_DT`` = 5 ms), ended early at every sample of the input (none is
-  stepped over); output samples inside a step come from its dense output (the exact solution
-  with the step's remainder fitted by a quadratic, order 3). About 1e-8 relative error in the
-  fishhook's peak roll at 5 ms (``benches/bench_integrators.py``). ``dynamics="nonlinear"``
-  only.
+  time scale, not the RK4 stability limit. Without ``dt`` the step is error-controlled: the
+  local error estimate (the difference to the second-order exponential method from the same
+  stages) ≤ ``atol + rtol |x|`` per state, steps of ``sample_dt`` times a power of two, at
+  most ``max_step``; with ``dt``, fixed steps of ``dt``. Either way every sample of the input
+  ends a step (none is stepped over, even from rest where the estimate is zero); output
+  samples inside a step come from its dense output (the exact solution with the step's
+  remainder fitted by a quadratic, order 3). Work and accuracy against RK4:
+  ``benches/bench_integrators.py``. ``dynamics="nonlinear"`` only.
 
 Every run reports NaN/Inf, an emptied chamber, a non-positive pressure or a collapsed step
 with the time and the cause; a nonlinear VKDS run in which an accumulator falls below its
@@ -302,8 +304,6 @@ def _resolve(
             step = default_dt(vehicle, sample)
         elif method == "exact":
             step = sample
-        elif method == "exponential":
-            step = _core.DEFAULT_EXPONENTIAL_DT
     return end, step, sample
 
 
@@ -389,9 +389,9 @@ def simulate(
         End time (s); default the scenario's duration.
     dt : float, optional
         Step (s) of ``rk4`` (default: :func:`default_dt`, 1e-4 s for the paper VKDS) and
-        ``exact`` (default ``sample_dt``); the first step guess of ``adaptive``; the longest
-        step of ``exponential`` (default 5e-3 s; steps also end at every input sample, output
-        samples inside a step come from its dense output).
+        ``exact`` (default ``sample_dt``); the first step guess of ``adaptive``; the fixed
+        step of ``exponential`` (default: none, steps chosen by ``rtol``/``atol``; steps also
+        end at every input sample, output samples inside a step come from its dense output).
     method : {"rk4", "adaptive", "exact", "exponential"}
     dynamics : {"nonlinear", "linear"}
         The equations integrated: MODEL.md's nonlinear model, or its linearization about
@@ -399,7 +399,8 @@ def simulate(
     sample_dt : float, optional
         Output spacing (s), default 1e-3 s (a multiple of ``dt`` for rk4/exact).
     rtol, atol : float or array
-        Tolerances of ``adaptive``. ``atol`` scalar or per state; the default scales it to
+        Tolerances of ``adaptive`` and of ``exponential`` without ``dt``. ``atol`` scalar or
+        per state; the default scales it to
         each kind of state (1e-2 m / rad, 1e-1 m/s, 1e5 Pa, 1e-5 m³/s, all times ``rtol``).
     x0 : array, optional
         Initial absolute state (default: equilibrium).
@@ -408,9 +409,10 @@ def simulate(
     max_steps : int
         Cap on steps (fixed-step runs needing more are refused up front).
     max_step : float, optional
-        Largest step of ``adaptive`` (s). Without it the step is still bounded by the input:
-        no step crosses a sample of the scenario's input series, so a pulse or a kink is never
-        jumped over, even from rest where the error estimate is zero.
+        Largest step of ``adaptive`` and error-controlled ``exponential`` (s). Without it the
+        step is still bounded by the input: no step crosses a sample of the scenario's input
+        series, so a pulse or a kink is never jumped over, even from rest where the error
+        estimate is zero.
 
     Returns
     -------

@@ -33,8 +33,7 @@ use crate::model::{Model, N_INPUTS};
 use crate::signal::InputSignal;
 use dopri::{dopri_run, Control};
 use exact::exact_run;
-use exponential::exponential_run;
-pub use exponential::DEFAULT_EXPONENTIAL_DT;
+use exponential::{exponential_adaptive_run, exponential_run};
 pub use lockstep::simulate_many;
 use lockstep::{rk4_lockstep, Lane};
 use rk4::rk4_run;
@@ -131,7 +130,8 @@ pub struct SimOptions {
     pub method: Method,
     pub dynamics: Dynamics,
     pub t_end: f64,
-    /// Step of RK4 / exact (required there); initial step guess of the adaptive method.
+    /// Step of RK4 / exact (required there); initial step guess of the adaptive method; the
+    /// fixed step of the exponential method (None: steps chosen by `rtol` and `atol`).
     pub dt: Option<f64>,
     /// Output every `sample_dt` from t = 0 (and at t_end). For RK4 and exact a multiple of dt.
     pub sample_dt: f64,
@@ -464,8 +464,7 @@ fn march<S: System>(
 ) -> Result<Trajectory> {
     let mut x = [0.0; BUF];
     x[..x0.len()].copy_from_slice(x0);
-    if opts.method == Method::Exponential {
-        let h = opts.dt.unwrap_or(DEFAULT_EXPONENTIAL_DT);
+    if let (Method::Exponential, Some(h)) = (opts.method, opts.dt) {
         return exponential_run(sys, model, input, &mut x, span, h);
     }
     if opts.method == Method::Rk4 {
@@ -483,6 +482,9 @@ fn march<S: System>(
         max_steps: opts.max_steps,
         fsal: !opts.track_energy,
     };
+    if opts.method == Method::Exponential {
+        return exponential_adaptive_run(sys, model, input, &mut x, span, &ctl);
+    }
     dopri_run(sys, input, &mut x, span, &ctl)
 }
 

@@ -6,8 +6,8 @@ use super::{interruptible, threads_arg, to_pyerr, usize_arg, PyModel};
 use crate::error::KdsError;
 use crate::integrate::{
     default_dt, rk4_stability_limit, simulate, simulate_many, Dynamics, EnergyTrack, Method,
-    SimOptions, SimWarning, StabilityLimit, Stats, Trajectory, DEFAULT_EXPONENTIAL_DT,
-    DEFAULT_MAX_STEPS, DEFAULT_RTOL, DEFAULT_SAMPLE_DT, RK4_STEPS,
+    SimOptions, SimWarning, StabilityLimit, Stats, Trajectory, DEFAULT_MAX_STEPS, DEFAULT_RTOL,
+    DEFAULT_SAMPLE_DT, RK4_STEPS,
 };
 use crate::model::{channel_names as names_of, Model, GRAVITY, N_INPUTS};
 use crate::params::Suspension;
@@ -695,7 +695,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_MAX_STEPS", DEFAULT_MAX_STEPS)?;
     m.add("DEFAULT_SAMPLE_DT", DEFAULT_SAMPLE_DT)?;
     m.add("DEFAULT_RTOL", DEFAULT_RTOL)?;
-    m.add("DEFAULT_EXPONENTIAL_DT", DEFAULT_EXPONENTIAL_DT)?;
     m.add("RK4_STEPS", RK4_STEPS)?;
     m.add("GRAVITY", GRAVITY)?;
     m.add("ENERGY_CHANNELS", crate::integrate::ENERGY_CHANNELS)?;

@@ -3,7 +3,9 @@
 use super::super::system::Nonlinear;
 use super::super::{simulate, Dynamics, Method, SimOptions};
 use super::*;
+use crate::integrate::Trajectory;
 use crate::params::{Params, Suspension};
+use crate::signal::InputSignal;
 
 fn vkds() -> Model {
     Model::new(Suspension::Kds, Params::paper()).unwrap()
@@ -202,4 +204,126 @@ fn max_steps_bounds_the_run() {
     o.max_steps = 10;
     let err = simulate(&m, &input, &o).unwrap_err().to_string();
     assert!(err.contains("max_steps = 10"), "{err}");
+}
+
+fn adaptive(
+    model: &Model,
+    input: &InputSignal,
+    rtol: f64,
+    t_end: f64,
+    sample_dt: f64,
+) -> Trajectory {
+    let mut o = SimOptions::new(Method::Exponential, Dynamics::Nonlinear, t_end, sample_dt);
+    o.rtol = rtol;
+    simulate(model, input, &o).unwrap()
+}
+
+#[test]
+fn error_control_tightens_with_rtol_and_stays_within_it() {
+    // Without a step the method picks its own from the error estimate: a tighter rtol takes
+    // more steps and lands closer to the fine RK4 roll, and the error stays below rtol.
+    let m = vkds();
+    let input = excitation(1.0, 0.1);
+    let rk4 = run(&m, &input, Method::Rk4, 2.5e-5, 1.0);
+    let mut last_steps = 0;
+    for rtol in [1e-4, 1e-6, 1e-8] {
+        let e = adaptive(&m, &input, rtol, 1.0, 1e-2);
+        let err = error(&e, &rk4, 2);
+        assert!(
+            err < rtol,
+            "rtol {rtol:e}: roll error {err:e} ({:?})",
+            e.stats
+        );
+        assert!(e.stats.steps > last_steps, "rtol {rtol:e}: {:?}", e.stats);
+        last_steps = e.stats.steps;
+    }
+}
+
+#[test]
+fn the_error_estimate_is_the_difference_to_the_second_order_method() {
+    // Against the second-order method built by hand from the step's stages and φ-functions.
+    let m = vkds();
+    let sys = Nonlinear::new(&m, false);
+    let lin = Linearization::new(&sys, &m);
+    let (n, rows) = (lin.n, lin.rows.clone());
+    let (full, _) = phi_functions(&lin.a, 0.02, 3).unwrap();
+    let mut y = [0.0; BUF];
+    y[m.hydraulic_offset()] = 3e5;
+    y[crate::model::BETA] = 0.02;
+    let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0; N_INPUTS]);
+    let (h, start) = (0.02, y);
+    let mut st = Stepper::new(&sys, lin);
+    let mut x = [0.0; BUF];
+    st.step(h, &mut y, &u0, &rate, &mut x).unwrap();
+    let mut estimate = [0.0; BUF];
+    st.error_estimate(&mut estimate);
+    // y₂ = e^{hA} y + h φ₁ B u₀ + h φ₁ N_a + h φ₂ (N_d − N_a) on the nonlinear rows.
+    let [na, _, _, nd] = &st.stages;
+    let lin = &st.lin;
+    let mut largest = 0.0f64;
+    for i in 0..n {
+        let mut y2 = 0.0;
+        for j in 0..n {
+            y2 += full[0][(i, j)] * start[j];
+        }
+        for (k, &uk) in u0.iter().enumerate() {
+            let bu: f64 = (0..n).map(|j| full[1][(i, j)] * lin.b[(j, k)]).sum();
+            y2 += h * bu * uk;
+        }
+        for (k, &r) in rows.iter().enumerate() {
+            y2 += h * full[1][(i, r)] * na[k] + h * full[2][(i, r)] * (nd[k] - na[k]);
+        }
+        // y4 − y2 cancels: rounding of the state's own size.
+        let rounding = 1e-11 * (y[i].abs() + y2.abs() + start[i].abs());
+        let want = y[i] - y2;
+        assert!(
+            (estimate[i] - want).abs() <= 1e-6 * want.abs() + rounding,
+            "state {i}: estimate {:e}, y4 − y2 {want:e}",
+            estimate[i]
+        );
+        largest = largest.max(want.abs() / (rounding + 1e-300));
+    }
+    assert!(
+        largest > 1e3,
+        "the stroked state has a remainder to estimate: {largest:e}"
+    );
+}
+
+#[test]
+fn error_control_from_rest_still_sees_a_late_pulse() {
+    // The trap of error control from rest: zero input until 0.5 s, zero estimate, steps
+    // growing — yet the pulse's samples end steps, so it is integrated, not stepped over.
+    let times = vec![0.0, 0.5, 0.51, 0.52, 1.0];
+    let mut v = vec![0.0; times.len() * N_INPUTS];
+    v[2 * N_INPUTS + 4] = 5e3;
+    let input = InputSignal::new(times, v).unwrap();
+    let m = vkds();
+    let reference = run(&m, &input, Method::Rk4, 1e-5, 1.0);
+    let e = adaptive(&m, &input, 1e-6, 1.0, 0.25);
+    let last = |t: &Trajectory| t.states[(t.t.len() - 1) * t.n_states + 2];
+    let want = last(&reference);
+    assert!(want.abs() > 1e-3, "the pulse rolls the body: {want:e}");
+    let err = (last(&e) - want).abs() / want.abs();
+    assert!(err < 1e-5, "{:e} vs {want:e} ({:?})", last(&e), e.stats);
+    assert!(
+        e.stats.dt_max >= 0.25,
+        "steps grew on the quiet stretch: {:?}",
+        e.stats
+    );
+}
+
+#[test]
+fn steps_are_rungs_of_the_sample_spacing() {
+    let ladder = run::Ladder::new(1e-3, 0.05);
+    assert_eq!(ladder.top, 0.032);
+    assert_eq!(ladder.floor(0.01), 0.008);
+    assert_eq!(ladder.floor(0.008), 0.008);
+    assert_eq!(ladder.floor(1.0), 0.032);
+    assert_eq!(ladder.floor(3e-4), 2.5e-4);
+    assert_eq!(run::lattice_after(0.016, 0.008, 1e-12), 0.024);
+    assert_eq!(run::lattice_after(0.0165, 0.008, 1e-12), 0.024);
+    // Rungs near 1 ms that divide the sample spacing.
+    assert_eq!(run::ladder_base(1e-2), 1e-3);
+    assert_eq!(run::ladder_base(2.5e-3), 2.5e-3 / 3.0);
+    assert_eq!(run::ladder_base(1e-4), 1e-4);
 }

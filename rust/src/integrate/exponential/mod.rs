@@ -16,24 +16,21 @@
 //! evaluating N at a few states around equilibrium, so a model change that makes another row
 //! nonlinear is picked up, not silently dropped.
 //!
-//! Steps are of length `h` except where they end early at a sample of the input or at t_end;
+//! Steps are of a fixed length `h` ([`exponential_run`]) or chosen by a local error estimate
+//! ([`exponential_adaptive_run`]), and end early at every sample of the input and at t_end;
 //! output samples inside a step come from the method's dense output, each from the one before
 //! it ([`DenseMatrices`]). The φ-functions of each distinct step length and sample spacing are
 //! computed once and kept; matrix–vector products run in AVX2 registers where there are any.
 
-use super::recorder::Recorder;
+use super::default_atol;
 use super::system::{System, BUF};
-use super::trajectory::{Stats, Trajectory};
-use super::{default_atol, integration_error, sample_times, Span};
 use crate::error::Result;
 use crate::linear::{phi_functions, PhiSet};
 use crate::model::{Model, N_INPUTS};
-use crate::signal::InputSignal;
 use nalgebra::DMatrix;
 
-/// Default step of the exponential method (s): relative error about 1e-8 in the peak roll of
-/// the paper's fishhook (see `benches/bench_integrators.py`).
-pub const DEFAULT_EXPONENTIAL_DT: f64 = 5e-3;
+mod run;
+pub(crate) use run::{exponential_adaptive_run, exponential_run};
 
 /// Distinct step lengths, and distinct offsets between consecutive output samples, whose
 /// φ-functions are kept (a run with regular inputs needs two or three step lengths and one or
@@ -588,6 +585,19 @@ impl<'s, S: System> Stepper<'s, S> {
         Ok(())
     }
 
+    /// The local error estimate of the last step on every state: its result minus that of the
+    /// second-order exponential method h φ₁ N_a + h φ₂ (N_d − N_a) from the same stages, which
+    /// is 2h (φ₂ − 2φ₃)(N_b + N_c − N_a − N_d) (the input is exact in both).
+    fn error_estimate(&self, out: &mut [f64; BUF]) {
+        let [na, nb, nc, nd] = &self.stages;
+        let mut mix = [0.0; BUF];
+        for k in 0..self.lin.rows.len() {
+            mix[k] = nb[k] + nc[k] - na[k] - nd[k];
+        }
+        *out = [0.0; BUF];
+        self.cache[self.key].f2.mul_add(&mix, out);
+    }
+
     /// The quadratic p(τ) = c₀ + c₁ τ + c₂ τ²/2 whose exact integration with the linear part
     /// is the ETDRK4 step: h φ₁ c₀ + h² φ₂ c₁ + h³ φ₃ c₂ equals the step's weights
     /// h (φ₁ − 3φ₂ + 4φ₃) N_a + 2h (φ₂ − 2φ₃)(N_b + N_c) + h (4φ₃ − φ₂) N_d.
@@ -635,111 +645,5 @@ impl<'s, S: System> Stepper<'s, S> {
     }
 }
 
-/// The end of the step from `t`: `t + h`, or earlier at the next input sample or t_end.
-/// Stops within `tol` of each other are one (the later), so rounding of the sample grids
-/// never leaves a step of a few ulps.
-fn step_end(t: f64, h: f64, input: &InputSignal, t_end: f64, tol: f64) -> f64 {
-    let mut stops = [t + h, t_end, f64::INFINITY];
-    if let Some(b) = input.next_sample_after(t + tol) {
-        stops[2] = b;
-    }
-    let first = stops.iter().copied().fold(f64::INFINITY, f64::min);
-    stops
-        .iter()
-        .copied()
-        .filter(|&s| s <= first + tol)
-        .fold(first, f64::max)
-        .min(t_end)
-}
-
-/// ETDRK4 from t = 0 to `span.t_end` with steps of at most `h`; `x` holds the initial state
-/// (and zeroed work quadratures). Samples every `span.sample_dt` (dense output inside a step).
-pub(crate) fn exponential_run<S: System>(
-    sys: &S,
-    model: &Model,
-    input: &InputSignal,
-    x: &mut [f64; BUF],
-    span: &Span,
-    h: f64,
-) -> Result<Trajectory> {
-    let t_end = span.t_end;
-    let times = sample_times(t_end, span.sample_dt);
-    let mut rec = Recorder::new(
-        sys.n_model(),
-        times.len(),
-        sys.n() > sys.n_model(),
-        span.precharge,
-    );
-    let mut cursor = input.cursor();
-    let mut out_cursor = input.cursor();
-    rec.record(sys, 0.0, &x[..], &mut out_cursor);
-    let lin = Linearization::new(sys, model);
-    let n = lin.n;
-    let mut y = [0.0; BUF];
-    for i in 0..n {
-        y[i] = x[i] - lin.x_eq[i];
-    }
-    let x_eq = lin.x_eq;
-    let mut xs = [0.0; BUF];
-    let mut st = Stepper::new(sys, lin);
-    st.seed(h, span.sample_dt)?;
-    let mut stats = Stats {
-        dt_min: f64::INFINITY,
-        ..Stats::default()
-    };
-    let tol = 1e-9 * h;
-    let (mut t, mut next_sample) = (0.0, 1);
-    while t < t_end {
-        if stats.steps % crate::interrupt::CHECK_EVERY == 0 {
-            crate::interrupt::check()?;
-        }
-        if stats.steps >= span.max_steps {
-            let why = format!(
-                "max_steps = {} steps reached before t_end = {t_end} s",
-                span.max_steps
-            );
-            return Err(integration_error(t, h, why));
-        }
-        let t1 = step_end(t, h, input, t_end, tol);
-        let len = t1 - t;
-        // No input sample lies inside (t, t1): the segment holding t is linear up to t1.
-        cursor.seek(t);
-        let (u0, rate) = (cursor.value(t), cursor.rate());
-        // Dense output continues from the step's start, then from each sample in it.
-        let (mut anchor_tau, mut anchor) = (0.0, y);
-        st.step(len, &mut y, &u0, &rate, x)?;
-        if !sys.healthy(&x[..]) {
-            return Err(integration_error(t1, len, sys.diagnose(&x[..])));
-        }
-        stats.steps += 1;
-        stats.dt_min = stats.dt_min.min(len);
-        stats.dt_max = stats.dt_max.max(len);
-        // The samples inside the step from the dense output, the one at its end as it is.
-        while let Some(&ts) = times.get(next_sample).filter(|&&ts| ts <= t1 + tol) {
-            if (t1 - ts).abs() <= tol {
-                rec.record(sys, ts, &x[..], &mut out_cursor);
-            } else {
-                let tau = ts - t;
-                st.dense(anchor_tau, &mut anchor, tau)?;
-                anchor_tau = tau;
-                for i in 0..n {
-                    xs[i] = x_eq[i] + anchor[i];
-                }
-                if !sys.healthy(&xs[..]) {
-                    return Err(integration_error(ts, len, sys.diagnose(&xs[..])));
-                }
-                rec.record(sys, ts, &xs[..], &mut out_cursor);
-            }
-            next_sample += 1;
-        }
-        t = t1;
-        rec.watch(sys, t, &x[..]);
-    }
-    stats.rhs_evaluations = st.evals + rec.traj.stats.rhs_evaluations;
-    rec.traj.stats = stats;
-    Ok(rec.traj)
-}
-
 #[cfg(test)]
-#[path = "exponential_tests.rs"]
 mod tests;
