@@ -4,7 +4,8 @@ Two cases — the 8 s fishhook (error in the peak roll) and a 60 s class-C road 
 (error in the RMS vertical body acceleration) — each against a tight reference: RK4 from kds
 at dt and dt/2 (5e-5 and 2.5e-5 s), Richardson-extrapolated ((16 x_{h/2} − x_h) / 15, sample by
 sample). Rows: kds' RK4 at several dt, the adaptive Dormand–Prince at several rtol and the
-exponential integrator (ETDRK4) at several steps; min and median wall time of the repeats, the
+exponential integrator (ETDRK4) at several fixed steps and error-controlled (no ``dt``) at
+several rtol; min and median wall time of the repeats, the
 relative error, the steps taken. Not a test: run it by hand::
 
     python benches/bench_integrators.py [--repeat 5] [--sample-dt 0.001]
@@ -118,22 +119,24 @@ class Table:
         self.rows.append(row)
         return row
 
-    def add_kds(self, case: Case, method: str, setting: str, **options: float) -> Row:
-        """A row of a kds method on ``case``."""
+    def add_kds(
+        self, case: Case, method: str, setting: str, solver: str = "", **options: float
+    ) -> Row:
+        """A row of a kds method on ``case`` (``solver``: the row's name, default the
+        method's)."""
 
         def read(result: SimResult) -> tuple[float, int]:
             return case.of(result), int(result.stats["steps"])
 
-        return self.add(
-            case, f"kds {method}", setting, lambda: case.simulate(method, **options), read
-        )
+        name = solver or f"kds {method}"
+        return self.add(case, name, setting, lambda: case.simulate(method, **options), read)
 
     def print(self) -> None:
-        head = f"{'case':<22} {'solver':<17} {'setting':<14} {'min ms':>9} {'median':>9}"
+        head = f"{'case':<22} {'solver':<19} {'setting':<14} {'min ms':>9} {'median':>9}"
         print(head + f" {'rel. error':>10} {'steps':>8} {'read ms':>8}")
         for r in self.rows:
             print(
-                f"{r.case:<22} {r.solver:<17} {r.setting:<14} {min(r.times) * 1e3:9.2f} "
+                f"{r.case:<22} {r.solver:<19} {r.setting:<14} {min(r.times) * 1e3:9.2f} "
                 f"{statistics.median(r.times) * 1e3:9.2f} {r.error:10.1e} {r.steps:8d} "
                 f"{r.read * 1e3:8.2f}"
             )
@@ -206,6 +209,9 @@ def main() -> None:
             table.add_kds(case, "adaptive", f"rtol={rtol:g}", rtol=rtol)
         for dt in (4e-2, 2.5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3):
             table.add_kds(case, "exponential", f"dt={dt:g}", dt=dt)
+        # Without dt: steps chosen by the error estimate.
+        for rtol in (1e-3, 1e-4, 1e-5, 1e-6):
+            table.add_kds(case, "exponential", f"rtol={rtol:g}", "kds exp. (control)", rtol=rtol)
     print(
         f"(host: {os.cpu_count()} logical CPUs, load average {os.getloadavg()[0]:.1f}; "
         f"{args.repeat} repeats; samples every {args.sample_dt:g} s)"
@@ -214,6 +220,7 @@ def main() -> None:
     for case in cases:
         for tol in (1e-6, 1e-8):
             table.speedup(case.name, tol, "kds rk4", "kds exponential")
+            table.speedup(case.name, tol, "kds rk4", "kds exp. (control)")
 
 
 if __name__ == "__main__":

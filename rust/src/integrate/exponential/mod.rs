@@ -168,7 +168,13 @@ struct StepMatrices {
 }
 
 impl StepMatrices {
-    fn new(lin: &Linearization, h: f64) -> Result<Self> {
+    /// From the bank's composed flows when h/2 is a whole number of its units, else from one
+    /// φ-function evaluation at h.
+    fn new(lin: &Linearization, bank: &mut FlowBank, h: f64) -> Result<Self> {
+        if let Some(half) = bank.flow(0.5 * h) {
+            let full = half.then(&half);
+            return Ok(Self::of(lin, h, &full.phi(), &half.phi()));
+        }
         let (full, half) = phi_functions(&lin.a, h, 3)?;
         Ok(Self::of(lin, h, &full, &half))
     }
@@ -318,7 +324,10 @@ struct DenseMatrices {
 }
 
 impl DenseMatrices {
-    fn new(lin: &Linearization, offset: f64) -> Result<Self> {
+    fn new(lin: &Linearization, bank: &mut FlowBank, offset: f64) -> Result<Self> {
+        if let Some(flow) = bank.flow(offset) {
+            return Ok(Self::of(lin, offset, &flow.phi()));
+        }
         let (phi, _) = phi_functions(&lin.a, offset, 3)?;
         Ok(Self::of(lin, offset, &phi))
     }
@@ -383,28 +392,64 @@ impl Flow {
         }
     }
 
-    /// The flow over k t (k ≥ 1), by binary powering.
-    fn times(&self, mut k: usize) -> Flow {
-        let mut power = self.clone();
-        let mut total: Option<Flow> = None;
-        loop {
-            if k & 1 == 1 {
-                total = Some(match total {
-                    Some(f) => f.then(&power),
-                    None => power.clone(),
-                });
-            }
-            k >>= 1;
-            if k == 0 {
-                return total.unwrap_or(power);
-            }
-            power = power.then(&power);
-        }
-    }
-
     /// φ₀..φ₃ at tA.
     fn phi(&self) -> PhiSet {
         (0..4).map(|k| &self.p[k] / self.t.powi(k as i32)).collect()
+    }
+}
+
+/// Flows over whole multiples k of a unit length, composed from the unit's doublings (one
+/// product each; the binary digits of k summed): the φ-functions of every step length and
+/// sample offset on the unit's grid for one φ-function evaluation. A composition costs about
+/// 12 µs, an evaluation 200–350 µs (36 states).
+struct FlowBank {
+    unit: f64,
+    /// The flows over unit · 2^i (the first made on first use).
+    powers: Vec<Flow>,
+    a: DMatrix<f64>,
+}
+
+/// Largest multiple of the unit composed (2^20: beyond, one evaluation is cheaper).
+const BANK_BITS: usize = 20;
+
+impl FlowBank {
+    fn new(a: &DMatrix<f64>, unit: f64) -> Self {
+        FlowBank {
+            unit,
+            powers: Vec::new(),
+            a: a.clone(),
+        }
+    }
+
+    /// The flow over `len` when it is a whole multiple of the unit (to 1e-9), else None (and
+    /// None if the unit's evaluation fails: the caller's own evaluation then reports it).
+    fn flow(&mut self, len: f64) -> Option<Flow> {
+        let k = (len / self.unit).round();
+        if !(k >= 1.0 && k < (1u64 << BANK_BITS) as f64) || (k * self.unit - len).abs() > 1e-9 * len
+        {
+            return None;
+        }
+        let k = k as usize;
+        let bits = usize::BITS as usize - k.leading_zeros() as usize;
+        if self.powers.is_empty() {
+            let (phi, _) = phi_functions(&self.a, self.unit, 3).ok()?;
+            self.powers.push(Flow::new(&phi, self.unit));
+        }
+        while self.powers.len() < bits {
+            let last = &self.powers[self.powers.len() - 1];
+            let doubled = last.then(last);
+            self.powers.push(doubled);
+        }
+        let mut total: Option<Flow> = None;
+        for (i, power) in self.powers.iter().enumerate().take(bits) {
+            if k >> i & 1 == 1 {
+                total = Some(match total {
+                    Some(f) => f.then(power),
+                    None => power.clone(),
+                });
+            }
+        }
+        total
     }
 }
 
@@ -437,6 +482,7 @@ struct Stepper<'s, S: System> {
     lin: Linearization,
     cache: Vec<StepMatrices>,
     dense: Vec<DenseMatrices>,
+    bank: FlowBank,
     evals: usize,
     /// The last step: its matrices, input u₀ and rate, and N at the four stages.
     key: usize,
@@ -454,9 +500,12 @@ struct Stepper<'s, S: System> {
 const DENSE_IN: usize = 4 * BUF + 2 * N_INPUTS;
 
 impl<'s, S: System> Stepper<'s, S> {
-    fn new(sys: &'s S, lin: Linearization) -> Self {
+    /// The stepper whose step lengths and sample offsets on the grid of `unit` are composed
+    /// from one φ-function evaluation ([`FlowBank`]).
+    fn new(sys: &'s S, lin: Linearization, unit: f64) -> Self {
         Stepper {
             sys,
+            bank: FlowBank::new(&lin.a, unit),
             lin,
             cache: Vec::new(),
             dense: Vec::new(),
@@ -468,33 +517,6 @@ impl<'s, S: System> Stepper<'s, S> {
             poly: [[0.0; BUF]; 3],
             dense_in: [0.0; DENSE_IN],
         }
-    }
-
-    /// Fill the caches for steps of `h` with samples every `delta` inside them, when h is a
-    /// whole multiple m of delta (a regular run): one φ-function set at delta (m even) or
-    /// delta/2 (m odd), composed up to delta, h/2 and h, instead of one full evaluation for
-    /// the samples and one for the steps.
-    fn seed(&mut self, h: f64, delta: f64) -> Result<()> {
-        let m = (h / delta).round();
-        if !(2.0..=1e4).contains(&m) || (m * delta - h).abs() > 1e-9 * h {
-            return Ok(());
-        }
-        let m = m as usize;
-        let (base, k) = if m % 2 == 0 {
-            (delta, 1)
-        } else {
-            (0.5 * delta, 2)
-        };
-        let (phi, _) = phi_functions(&self.lin.a, base, 3)?;
-        let flow = Flow::new(&phi, base);
-        let sample = flow.times(k);
-        let half = flow.times(m * k / 2);
-        let full = half.then(&half);
-        self.dense
-            .push(DenseMatrices::of(&self.lin, delta, &sample.phi()));
-        self.cache
-            .push(StepMatrices::of(&self.lin, h, &full.phi(), &half.phi()));
-        Ok(())
     }
 
     /// N(y, u) on the nonlinear rows; `x` receives the absolute state x_eq + y.
@@ -531,7 +553,7 @@ impl<'s, S: System> Stepper<'s, S> {
             CACHE,
             h,
             |m| m.h,
-            || StepMatrices::new(lin, h),
+            || StepMatrices::new(lin, &mut self.bank, h),
         )?;
         let (n, r) = (self.lin.n, self.lin.rows.len());
         let h = self.cache[self.key].h;
@@ -622,7 +644,7 @@ impl<'s, S: System> Stepper<'s, S> {
             DENSE_CACHE,
             tau1 - tau,
             |d| d.offset,
-            || DenseMatrices::new(lin, tau1 - tau),
+            || DenseMatrices::new(lin, &mut self.bank, tau1 - tau),
         )?;
         let (n, r) = (lin.n, lin.rows.len());
         // [y(τ); u(τ); u̇; p(τ); p′(τ); p″], the vector the dense matrices act on.

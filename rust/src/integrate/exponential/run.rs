@@ -102,14 +102,20 @@ impl<'i> Output<'i> {
     }
 }
 
-/// The deviation from equilibrium of `x`, and the stepper about that equilibrium.
-fn start<'s, S: System>(sys: &'s S, model: &Model, x: &[f64; BUF]) -> ([f64; BUF], Stepper<'s, S>) {
+/// The deviation from equilibrium of `x`, and the stepper about that equilibrium whose flows
+/// are composed on the grid of `unit`.
+fn start<'s, S: System>(
+    sys: &'s S,
+    model: &Model,
+    x: &[f64; BUF],
+    unit: f64,
+) -> ([f64; BUF], Stepper<'s, S>) {
     let lin = Linearization::new(sys, model);
     let mut y = [0.0; BUF];
     for i in 0..lin.n {
         y[i] = x[i] - lin.x_eq[i];
     }
-    (y, Stepper::new(sys, lin))
+    (y, Stepper::new(sys, lin, unit))
 }
 
 fn max_steps_error(t: f64, h: f64, max_steps: usize, t_end: f64) -> crate::error::KdsError {
@@ -130,8 +136,9 @@ pub(crate) fn exponential_run<S: System>(
     let t_end = span.t_end;
     let mut out = Output::new(sys, input, span, x);
     let mut cursor = input.cursor();
-    let (mut y, mut st) = start(sys, model, x);
-    st.seed(h, span.sample_dt)?;
+    // Half the step or the sample spacing: steps and sample offsets are whole multiples of it
+    // when one of the two divides the other.
+    let (mut y, mut st) = start(sys, model, x, 0.5 * h.min(span.sample_dt));
     let mut stats = Stats {
         dt_min: f64::INFINITY,
         ..Stats::default()
@@ -229,9 +236,10 @@ pub(crate) fn exponential_adaptive_run<S: System>(
     let t_end = span.t_end;
     let mut out = Output::new(sys, input, span, x);
     let mut cursor = input.cursor();
-    let (mut y, mut st) = start(sys, model, x);
+    let base = ladder_base(span.sample_dt);
+    let (mut y, mut st) = start(sys, model, x, 0.5 * base);
     let n = st.lin.n;
-    let ladder = Ladder::new(ladder_base(span.sample_dt), ctl.max_step.min(t_end));
+    let ladder = Ladder::new(base, ctl.max_step.min(t_end));
     let mut ideal = ctl.h0.unwrap_or(span.sample_dt);
     let mut stats = Stats {
         dt_min: f64::INFINITY,

@@ -115,7 +115,7 @@ fn the_dense_output_continued_sample_to_sample_ends_on_the_step() {
     y[crate::model::BETA] = 0.02;
     let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0, 0.1, 0.0, 0.0, 1e4]);
     let h = 0.02;
-    let mut st = Stepper::new(&sys, lin);
+    let mut st = Stepper::new(&sys, lin, 1e-3);
     let start = y;
     let mut x = [0.0; BUF];
     st.step(h, &mut y, &u0, &rate, &mut x).unwrap();
@@ -138,19 +138,22 @@ fn the_dense_output_continued_sample_to_sample_ends_on_the_step() {
 
 #[test]
 fn composed_flows_are_the_phi_functions_of_the_sum() {
-    // 25 steps of 1 ms (binary powering: doublings and a sum) against one evaluation at
-    // 25 ms, normwise per φ_k (the stiff modes turn about 270 times in 25 ms).
+    // 25 and 488 units of 1 ms (the bank's doublings and sums) against one evaluation,
+    // normwise per φ_k (the stiff modes turn about 270 times in 25 ms); off the grid, none.
     let m = vkds();
     let sys = Nonlinear::new(&m, false);
     let lin = Linearization::new(&sys, &m);
-    let (base, _) = phi_functions(&lin.a, 1e-3, 3).unwrap();
-    let composed = Flow::new(&base, 1e-3).times(25);
-    assert!((composed.t - 0.025).abs() < 1e-15);
-    let (direct, _) = phi_functions(&lin.a, 0.025, 3).unwrap();
-    for (k, (c, d)) in composed.phi().iter().zip(&direct).enumerate() {
-        let err = (c - d).norm() / d.norm();
-        assert!(err < 1e-12, "phi_{k}: {err:e}");
+    let mut bank = FlowBank::new(&lin.a, 1e-3);
+    for (len, tolerance) in [(0.025, 1e-12), (0.488, 1e-11)] {
+        let composed = bank.flow(len).unwrap();
+        assert!((composed.t - len).abs() < 1e-15);
+        let (direct, _) = phi_functions(&lin.a, len, 3).unwrap();
+        for (k, (c, d)) in composed.phi().iter().zip(&direct).enumerate() {
+            let err = (c - d).norm() / d.norm();
+            assert!(err < tolerance, "{len} s, phi_{k}: {err:e}");
+        }
     }
+    assert!(bank.flow(0.0125).is_none() && bank.flow(0.0).is_none());
 }
 
 #[test]
@@ -252,7 +255,7 @@ fn the_error_estimate_is_the_difference_to_the_second_order_method() {
     y[crate::model::BETA] = 0.02;
     let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0; N_INPUTS]);
     let (h, start) = (0.02, y);
-    let mut st = Stepper::new(&sys, lin);
+    let mut st = Stepper::new(&sys, lin, 1e-3);
     let mut x = [0.0; BUF];
     st.step(h, &mut y, &u0, &rate, &mut x).unwrap();
     let mut estimate = [0.0; BUF];
