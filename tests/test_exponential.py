@@ -122,6 +122,9 @@ def test_linear_dynamics_are_refused_with_the_method_to_use() -> None:
         v.simulate(scenarios.fishhook(), method="exponential", max_steps=0)
     with pytest.raises(kds.IntegrationError, match="max_steps = 10"):
         v.simulate(scenarios.fishhook(), method="exponential", max_steps=10)
+    for method in ("exponential", "adaptive"):
+        with pytest.raises(kds.InvalidInputError, match="max_step: must be >= 1e-14 s"):
+            v.simulate(scenarios.fishhook(), method=method, max_step=1e-300)
 
 
 def test_warns_below_precharge_like_the_other_methods() -> None:

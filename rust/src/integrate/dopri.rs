@@ -220,7 +220,7 @@ impl<'s, S: System> Stepper<'s, S> {
 
 /// The error of a step that collapsed below the smallest meaningful size.
 pub(super) fn collapsed<S: System>(sys: &S, t: f64, h: f64, x_new: &[f64]) -> Option<KdsError> {
-    let h_floor = 1e-14f64.max(16.0 * f64::EPSILON * t.abs());
+    let h_floor = super::MIN_STEP.max(16.0 * f64::EPSILON * t.abs());
     (h < h_floor).then(|| {
         let why = if sys.healthy(x_new) {
             "the error estimate could not be met".to_string()

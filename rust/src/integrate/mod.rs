@@ -113,6 +113,8 @@ impl Dynamics {
     }
 }
 
+/// The shortest step an error-controlled run takes before it reports a collapse (s).
+pub const MIN_STEP: f64 = 1e-14;
 /// Default cap on the steps of one run.
 pub const DEFAULT_MAX_STEPS: usize = 50_000_000;
 /// Default output spacing (s).
@@ -174,6 +176,12 @@ impl SimOptions {
         }
         if let Some(h) = self.max_step {
             positive(h, "max_step")?;
+            if h < MIN_STEP {
+                return Err(KdsError::invalid_input(
+                    "max_step",
+                    format!("must be >= {MIN_STEP:e} s (the shortest step taken), got {h:e}"),
+                ));
+            }
         }
         if !(self.rtol.is_finite() && self.rtol > 0.0) {
             return Err(KdsError::invalid_input(
