@@ -195,6 +195,20 @@ def batch_rows(n: int, threads: int, repeat: int) -> None:
         diff = float(np.max(np.abs(np.max(np.abs(out[:, :, 2]), axis=1) - kds_peaks)))
         assert diff <= PEAK_ROLL_MATCH, f"{name}: a peak roll differs from kds' by {diff:.1e} rad"
         row(f"{n} fishhooks", kds_run, name, t, f"max |peak roll - kds| {diff:.1e} rad")
+    # The same batch at equal accuracy by another integrator: the error-controlled exponential
+    # method (rtol 1e-6), its peak roll against the RK4 batch's, on the same samples.
+    exp_run = timed(
+        lambda: kds.simulation.simulate_batch(pairs, method="exponential", threads=threads), repeat
+    )
+    exp_peaks = np.array([peak_roll(r["roll"]) for r in exp_run.result])
+    rel = float(np.max(np.abs(exp_peaks - kds_peaks) / kds_peaks))
+    row(
+        f"{n} fishhooks, exponential (rtol 1e-6)",
+        exp_run,
+        "kds simulate_batch RK4",
+        kds_run,
+        f"max relative |peak roll - RK4's| {rel:.1e}",
+    )
 
 
 LONG_RUN_CHILD = """
