@@ -1,6 +1,6 @@
-//! Criterion benches of the model kernels: one nonlinear RHS of the VKDS, 100 RK4 steps of it
-//! through the product's integrator (`integrate::simulate`), and the derived channels of a
-//! recorded second.
+//! Criterion benches of the model kernels: one nonlinear RHS of the VKDS (constants built per
+//! call, and once), 100 RK4 steps of it through the product's integrator
+//! (`integrate::simulate`), and the derived channels of a recorded second.
 use criterion::{criterion_group, criterion_main, Criterion};
 use kds::integrate::{simulate, Dynamics, Method, SimOptions};
 use kds::signal::InputSignal;
@@ -16,6 +16,11 @@ fn model_kernels(c: &mut Criterion) {
     let mut dx = vec![0.0; x.len()];
     c.bench_function("rhs_vkds", |b| {
         b.iter(|| model.rhs(black_box(&x), black_box(&u), &mut dx))
+    });
+    // The constants (gas-law tables) built once, as an integrator and the binding do.
+    let evaluator = model.evaluator();
+    c.bench_function("rhs_vkds_evaluator", |b| {
+        b.iter(|| evaluator.rhs(black_box(&x), black_box(&u), &mut dx))
     });
     let mut values = vec![0.0; 10];
     values[4] = 3000.0;

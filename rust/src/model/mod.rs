@@ -383,8 +383,32 @@ impl Model {
     /// The nonlinear right-hand side ẋ = f(x, u). `x` and `dx` have `n_states()` entries and `u`
     /// five; the state must pass `check_state` (integrators check it as they go). The formula
     /// is written once, on lanes, in `kernel` (the hot loop's form); this is its single lane.
+    /// Each call builds the kernel's constants (the gas-law tables cost more than an
+    /// evaluation): for many evaluations of one model, [`Model::evaluator`].
     pub fn rhs(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
-        kernel::Constants::new([self]).rhs_slices(self.suspension, x, u, dx);
+        self.evaluator().rhs(x, u, dx);
+    }
+
+    /// The right-hand side of this model with its constants built once.
+    pub fn evaluator(&self) -> Evaluator {
+        Evaluator {
+            suspension: self.suspension,
+            kernel: kernel::Constants::new([self]),
+        }
+    }
+}
+
+/// [`Model::rhs`] with the kernel's constants built once, for many evaluations. A snapshot:
+/// a change to the model's fields afterwards is not seen (build another).
+pub struct Evaluator {
+    suspension: Suspension,
+    kernel: kernel::Constants<1>,
+}
+
+impl Evaluator {
+    /// ẋ = f(x, u), as [`Model::rhs`].
+    pub fn rhs(&self, x: &[f64], u: &[f64], dx: &mut [f64]) {
+        self.kernel.rhs_slices(self.suspension, x, u, dx);
     }
 }
 
@@ -394,6 +418,25 @@ mod tests {
 
     fn vkds() -> Model {
         Model::new(Suspension::Kds, Params::paper()).unwrap()
+    }
+
+    #[test]
+    fn an_evaluator_is_a_snapshot_of_the_model() {
+        let mut model = vkds();
+        let mut x = model.equilibrium();
+        x[2] = 0.01;
+        let u = [0.0, 0.0, 0.0, 0.0, 3000.0];
+        let before = model.evaluator();
+        let (mut a, mut b) = (vec![0.0; x.len()], vec![0.0; x.len()]);
+        before.rhs(&x, &u, &mut a);
+        model.rhs(&x, &u, &mut b);
+        assert_eq!(a, b);
+        model.hydraulics.mean_pressure *= 1.5;
+        model.rhs(&x, &u, &mut b);
+        before.rhs(&x, &u, &mut a);
+        assert_ne!(a, b, "the model's own rhs sees the change");
+        model.evaluator().rhs(&x, &u, &mut a);
+        assert_eq!(a, b, "a new evaluator sees it too");
     }
 
     #[test]

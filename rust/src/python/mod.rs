@@ -4,8 +4,7 @@
 //! carrying the core's fields as attributes. Nothing here unwraps user input.
 
 use crate::error::KdsError;
-use crate::model::kernel::Constants;
-use crate::model::{Model, INPUT_NAMES};
+use crate::model::{Evaluator, Model, INPUT_NAMES};
 use crate::params::{invalid_parameter, ParamSpec, Params, Suspension, PARAMETERS};
 use nalgebra::DMatrix;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
@@ -246,14 +245,15 @@ type ModelReduction<'py> = (Bound<'py, PyAny>, (&'static str, Bound<'py, PyDict>
 #[pyclass(name = "Model", module = "kds._core", frozen)]
 pub struct PyModel {
     pub(crate) inner: Model,
-    /// The RHS's constants, built once: their gas-law tables cost more than an evaluation.
-    kernel: Constants<1>,
+    /// The RHS with its constants built once: their gas-law tables cost more than an
+    /// evaluation (`inner` is never changed after construction).
+    evaluator: Evaluator,
 }
 
 impl PyModel {
     pub(crate) fn of(inner: Model) -> Self {
-        let kernel = Constants::new([&inner]);
-        PyModel { inner, kernel }
+        let evaluator = inner.evaluator();
+        PyModel { inner, evaluator }
     }
 }
 
@@ -357,7 +357,7 @@ impl PyModel {
         self.inner.check_state(x).map_err(to_pyerr)?;
         self.inner.check_input(u).map_err(to_pyerr)?;
         let mut dx = vec![0.0; x.len()];
-        self.kernel.rhs_slices(self.inner.suspension, x, u, &mut dx);
+        self.evaluator.rhs(x, u, &mut dx);
         Ok(PyArray1::from_vec(py, dx))
     }
 
