@@ -318,9 +318,11 @@ impl Linearization {
 /// sample offset.
 struct DenseMatrices {
     offset: f64,
-    /// [e^{sA} | s φ₁(sA) B | s² φ₂(sA) B | s φ₁(sA) E | s² φ₂(sA) E | s³ φ₃(sA) E], applied
-    /// to [y(τ); u(τ); u̇; p(τ); p′(τ); p″] in one pass.
-    m: ColMajor,
+    /// e^{sA}, applied to y(τ).
+    flow: ColMajor,
+    /// [s φ₁(sA) B | s² φ₂(sA) B | s φ₁(sA) E | s² φ₂(sA) E | s³ φ₃(sA) E], applied to the
+    /// forcing's coefficients w(τ) = [u(τ); u̇; p(τ); p′(τ); p″].
+    forcing: ColMajor,
 }
 
 impl DenseMatrices {
@@ -339,20 +341,20 @@ impl DenseMatrices {
             |k: usize| DMatrix::from_fn(n, lin.rows.len(), |i, j| phi[k][(i, lin.rows[j])]);
         let s = offset;
         let blocks = [
-            (phi[0].clone(), 1.0),
             (&phi[1] * &lin.b, s),
             (&phi[2] * &lin.b, s * s),
             (on_rows(1), s),
             (on_rows(2), s * s),
             (on_rows(3), s * s * s),
         ];
-        let mut data = Vec::with_capacity(n * (n + 2 * N_INPUTS + 3 * lin.rows.len()));
+        let mut data = Vec::with_capacity(n * (2 * N_INPUTS + 3 * lin.rows.len()));
         for (block, scale) in &blocks {
             data.extend(block.iter().map(|v| scale * v));
         }
         DenseMatrices {
             offset,
-            m: ColMajor { rows: n, data },
+            flow: ColMajor::all(&phi[0], 1.0),
+            forcing: ColMajor { rows: n, data },
         }
     }
 }
@@ -491,13 +493,10 @@ struct Stepper<'s, S: System> {
     stages: [[f64; BUF]; 4],
     /// The remainder over the last step as p(τ) = c₀ + c₁ τ + c₂ τ²/2 (nonlinear rows).
     poly: [[f64; BUF]; 3],
-    /// The vector the dense matrices act on (every entry used is written before it is read,
-    /// so it is kept, not zeroed, between samples).
-    dense_in: [f64; DENSE_IN],
 }
 
-/// Room for [y; u; u̇; p; p′; p″] of [`DenseMatrices`].
-const DENSE_IN: usize = 4 * BUF + 2 * N_INPUTS;
+/// Room for the forcing's coefficients [u; u̇; p; p′; p″] of [`DenseMatrices`].
+const FORCING: usize = 3 * BUF + 2 * N_INPUTS;
 
 impl<'s, S: System> Stepper<'s, S> {
     /// The stepper whose step lengths and sample offsets on the grid of `unit` are composed
@@ -515,7 +514,6 @@ impl<'s, S: System> Stepper<'s, S> {
             rate: [0.0; N_INPUTS],
             stages: [[0.0; BUF]; 4],
             poly: [[0.0; BUF]; 3],
-            dense_in: [0.0; DENSE_IN],
         }
     }
 
@@ -638,32 +636,89 @@ impl<'s, S: System> Stepper<'s, S> {
     /// The deviation `y` at τ (an earlier point of the last step: its start, or the previous
     /// sample) becomes the deviation at τ₁ inside the same step (dense output).
     fn dense(&mut self, tau: f64, y: &mut [f64; BUF], tau1: f64) -> Result<()> {
+        let k = self.dense_matrices(tau1 - tau)?;
+        let w = self.forcing_at(tau);
+        let d = &self.dense[k];
+        let mut next = [0.0; BUF];
+        d.flow.mul_add(&y[..], &mut next);
+        d.forcing.mul_add(&w[..], &mut next);
+        *y = next;
+        Ok(())
+    }
+
+    /// `count` dense outputs of the last step at τ + s, τ + 2s, … from the deviation `y` at
+    /// τ, each handed to `each` (its index and the deviation there). The forcing's
+    /// coefficients are a quadratic in τ, so their image G w(τ + j s) = g₀ + j g₁ + j² g₂
+    /// comes from three products for the series: a sample then costs e^{sA} y alone (n × n
+    /// instead of n × (n + 2·5 + 3r)). Worth it from about five samples.
+    fn dense_series(
+        &mut self,
+        tau: f64,
+        y: &mut [f64; BUF],
+        s: f64,
+        count: usize,
+        mut each: impl FnMut(usize, &[f64; BUF]) -> Result<()>,
+    ) -> Result<()> {
+        let k = self.dense_matrices(s)?;
+        let r = self.lin.rows.len();
+        let w0 = self.forcing_at(tau);
+        // w(τ + σ) − w(τ) = σ w′(τ) + σ²/2 w″: u moves with its rate, p with p′ and p″.
+        let (mut w1, mut w2) = ([0.0; FORCING], [0.0; FORCING]);
+        let (p, dp, ddp) = (2 * N_INPUTS, 2 * N_INPUTS + r, 2 * N_INPUTS + 2 * r);
+        for c in 0..N_INPUTS {
+            w1[c] = s * self.rate[c];
+        }
+        for j in 0..r {
+            w1[p + j] = s * w0[dp + j];
+            w1[dp + j] = s * w0[ddp + j];
+            w2[p + j] = 0.5 * s * s * w0[ddp + j];
+        }
+        let d = &self.dense[k];
+        let mut g = [[0.0; BUF]; 3];
+        for (gi, wi) in g.iter_mut().zip([&w0, &w1, &w2]) {
+            d.forcing.mul_add(&wi[..], gi);
+        }
+        let n = self.lin.n;
+        for j in 0..count {
+            let (jf, mut next) = (j as f64, [0.0; BUF]);
+            d.flow.mul_add(&y[..], &mut next);
+            for i in 0..n {
+                next[i] += g[0][i] + jf * (g[1][i] + jf * g[2][i]);
+            }
+            *y = next;
+            each(j, y)?;
+        }
+        Ok(())
+    }
+
+    /// The index of the dense matrices of offset `s` (made on first use).
+    fn dense_matrices(&mut self, s: f64) -> Result<usize> {
         let lin = &self.lin;
-        let k = cached(
+        cached(
             &mut self.dense,
             DENSE_CACHE,
-            tau1 - tau,
+            s,
             |d| d.offset,
-            || DenseMatrices::new(lin, &mut self.bank, tau1 - tau),
-        )?;
-        let (n, r) = (lin.n, lin.rows.len());
-        // [y(τ); u(τ); u̇; p(τ); p′(τ); p″], the vector the dense matrices act on.
-        let v = &mut self.dense_in;
-        v[..n].copy_from_slice(&y[..n]);
+            || DenseMatrices::new(lin, &mut self.bank, s),
+        )
+    }
+
+    /// The forcing's coefficients w(τ) = [u(τ); u̇; p(τ); p′(τ); p″] of the last step.
+    fn forcing_at(&self, tau: f64) -> [f64; FORCING] {
+        let r = self.lin.rows.len();
+        let mut w = [0.0; FORCING];
         for c in 0..N_INPUTS {
-            v[n + c] = self.u0[c] + tau * self.rate[c];
-            v[n + N_INPUTS + c] = self.rate[c];
+            w[c] = self.u0[c] + tau * self.rate[c];
+            w[N_INPUTS + c] = self.rate[c];
         }
         let [c0, c1, c2] = &self.poly;
-        let at = n + 2 * N_INPUTS;
+        let at = 2 * N_INPUTS;
         for j in 0..r {
-            v[at + j] = c0[j] + tau * (c1[j] + 0.5 * tau * c2[j]);
-            v[at + r + j] = c1[j] + tau * c2[j];
-            v[at + 2 * r + j] = c2[j];
+            w[at + j] = c0[j] + tau * (c1[j] + 0.5 * tau * c2[j]);
+            w[at + r + j] = c1[j] + tau * c2[j];
+            w[at + 2 * r + j] = c2[j];
         }
-        *y = [0.0; BUF];
-        self.dense[k].m.mul_add(&v[..], y);
-        Ok(())
+        w
     }
 }
 

@@ -59,7 +59,7 @@ impl<'i> Output<'i> {
 
     /// The samples in (t, t1] of the accepted step from deviation `start` at t to the absolute
     /// state `x` at t1: the one at t1 as it is, the others from the dense output, each from
-    /// the one before it.
+    /// the one before it (from the second on as a series when there are enough of them).
     #[allow(clippy::too_many_arguments)]
     fn record_step<S: System>(
         &mut self,
@@ -71,26 +71,46 @@ impl<'i> Output<'i> {
         x: &[f64; BUF],
         tol: f64,
     ) -> Result<()> {
-        let n = st.lin.n;
-        let (mut anchor_tau, mut anchor) = (0.0, start);
-        let mut xs = [0.0; BUF];
-        while let Some(&ts) = self.times.get(self.next).filter(|&&ts| ts <= t1 + tol) {
-            if (t1 - ts).abs() <= tol {
-                self.rec.record(sys, ts, &x[..], &mut self.cursor);
-            } else {
-                let tau = ts - t;
-                st.dense(anchor_tau, &mut anchor, tau)?;
-                anchor_tau = tau;
-                for i in 0..n {
-                    xs[i] = st.lin.x_eq[i] + anchor[i];
-                }
-                if !sys.healthy(&xs[..]) {
-                    return Err(integration_error(ts, t1 - t, sys.diagnose(&xs[..])));
-                }
-                self.rec.record(sys, ts, &xs[..], &mut self.cursor);
-            }
-            self.next += 1;
+        let first = self.next;
+        let mut end = first;
+        while self.times.get(end).is_some_and(|&ts| ts <= t1 + tol) {
+            end += 1;
         }
+        let at_end = end > first && (t1 - self.times[end - 1]).abs() <= tol;
+        let inside = if at_end { end - 1 } else { end };
+        let x_eq = st.lin.x_eq;
+        let (mut anchor_tau, mut anchor) = (0.0, start);
+        let mut k = first;
+        while k < inside {
+            let tau = self.times[k] - t;
+            if k > first && inside - k >= SERIES_FROM {
+                // The rest are evenly spaced: one series.
+                let spacing = tau - anchor_tau;
+                let times = &self.times[k..inside];
+                let (rec, cursor) = (&mut self.rec, &mut self.cursor);
+                st.dense_series(anchor_tau, &mut anchor, spacing, times.len(), |j, y| {
+                    record_dense(sys, rec, cursor, times[j], y, &x_eq, t1 - t)
+                })?;
+                break;
+            }
+            st.dense(anchor_tau, &mut anchor, tau)?;
+            anchor_tau = tau;
+            record_dense(
+                sys,
+                &mut self.rec,
+                &mut self.cursor,
+                self.times[k],
+                &anchor,
+                &x_eq,
+                t1 - t,
+            )?;
+            k += 1;
+        }
+        if at_end {
+            self.rec
+                .record(sys, self.times[end - 1], &x[..], &mut self.cursor);
+        }
+        self.next = end;
         Ok(())
     }
 
@@ -100,6 +120,31 @@ impl<'i> Output<'i> {
         self.rec.traj.stats = stats;
         self.rec.traj
     }
+}
+
+/// Samples inside one step from which the dense output runs as a series (below, sample by
+/// sample is cheaper: a series costs three products of the forcing block up front).
+const SERIES_FROM: usize = 4;
+
+/// Record the dense output `y` (deviation) at `ts`, after checking the state it gives.
+fn record_dense<S: System>(
+    sys: &S,
+    rec: &mut Recorder,
+    cursor: &mut Cursor<'_>,
+    ts: f64,
+    y: &[f64; BUF],
+    x_eq: &[f64; BUF],
+    len: f64,
+) -> Result<()> {
+    let mut xs = [0.0; BUF];
+    for i in 0..sys.n() {
+        xs[i] = x_eq[i] + y[i];
+    }
+    if !sys.healthy(&xs[..]) {
+        return Err(integration_error(ts, len, sys.diagnose(&xs[..])));
+    }
+    rec.record(sys, ts, &xs[..], cursor);
+    Ok(())
 }
 
 /// The deviation from equilibrium of `x`, and the stepper about that equilibrium whose flows

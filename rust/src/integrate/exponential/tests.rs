@@ -137,6 +137,56 @@ fn the_dense_output_continued_sample_to_sample_ends_on_the_step() {
 }
 
 #[test]
+fn the_dense_series_is_the_dense_output_sample_by_sample() {
+    // Ten samples 1.5 ms apart from τ = 2 ms inside a 20 ms step of a kicked, stroked state:
+    // the series (the forcing's image as a quadratic in the sample index) against ten single
+    // jumps, to rounding.
+    let m = vkds();
+    let sys = Nonlinear::new(&m, false);
+    let lin = Linearization::new(&sys, &m);
+    let n = lin.n;
+    let mut y = [0.0; BUF];
+    y[m.hydraulic_offset()] = 3e5;
+    y[11 + crate::model::BETA] = 2.0;
+    y[crate::model::BETA] = 0.02;
+    let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0, 0.1, 0.0, 0.0, 1e4]);
+    let mut st = Stepper::new(&sys, lin, 5e-4);
+    let start = y;
+    let mut x = [0.0; BUF];
+    st.step(0.02, &mut y, &u0, &rate, &mut x).unwrap();
+    let (tau0, s) = (0.002, 0.0015);
+    let mut single = start;
+    st.dense(0.0, &mut single, tau0).unwrap();
+    let mut by_sample = Vec::new();
+    let mut y_k = single;
+    for j in 0..10 {
+        let tau = tau0 + j as f64 * s;
+        st.dense(tau, &mut y_k, tau + s).unwrap();
+        by_sample.push(y_k);
+    }
+    let mut series = Vec::new();
+    let mut y_s = single;
+    st.dense_series(tau0, &mut y_s, s, 10, |_, y| {
+        series.push(*y);
+        Ok(())
+    })
+    .unwrap();
+    assert_eq!(series.len(), 10);
+    for (j, (a, b)) in series.iter().zip(&by_sample).enumerate() {
+        let moved = (0..n).map(|i| (b[i] - start[i]).abs()).fold(0.0, f64::max);
+        for i in 0..n {
+            let scale = b[i].abs().max(1e-9 * moved);
+            assert!(
+                (a[i] - b[i]).abs() <= 1e-10 * scale,
+                "sample {j}, state {i}: series {:e}, single {:e}",
+                a[i],
+                b[i]
+            );
+        }
+    }
+}
+
+#[test]
 fn composed_flows_are_the_phi_functions_of_the_sum() {
     // 25 and 488 units of 1 ms (the bank's doublings and sums) against one evaluation,
     // normwise per φ_k (the stiff modes turn about 270 times in 25 ms); off the grid, none.
