@@ -665,8 +665,8 @@ impl<'s, S: System> Stepper<'s, S> {
         // w(τ + σ) − w(τ) = σ w′(τ) + σ²/2 w″: u moves with its rate, p with p′ and p″.
         let (mut w1, mut w2) = ([0.0; FORCING], [0.0; FORCING]);
         let (p, dp, ddp) = (2 * N_INPUTS, 2 * N_INPUTS + r, 2 * N_INPUTS + 2 * r);
-        for c in 0..N_INPUTS {
-            w1[c] = s * self.rate[c];
+        for (w, rate) in w1.iter_mut().zip(&self.rate) {
+            *w = s * rate;
         }
         for j in 0..r {
             w1[p + j] = s * w0[dp + j];
