@@ -24,7 +24,7 @@ pub mod stability;
 mod system;
 pub mod trajectory;
 
-pub use stability::{rk4_stability_limit, StabilityLimit};
+pub use stability::{model_stability_limit, rk4_stability_limit, StabilityLimit};
 pub use system::N_WORK;
 pub use trajectory::{EnergyTrack, SimWarning, Stats, Trajectory, ENERGY_CHANNELS};
 
@@ -226,7 +226,7 @@ impl SimOptions {
 /// stability limit that divides `sample_dt` (1e-4 s for the paper VKDS).
 pub fn default_dt(model: &Model, sample_dt: f64) -> Result<f64> {
     let sample_dt = positive(sample_dt, "sample_dt")?;
-    let limit = rk4_stability_limit(&model.linearize().0)?.dt_max;
+    let limit = model_stability_limit(model)?.dt_max;
     RK4_STEPS
         .iter()
         .copied()
@@ -436,7 +436,7 @@ pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result
 /// The RK4 step of `opts`, refused above the model's stability limit, and that limit.
 fn checked_rk4_step(model: &Model, opts: &SimOptions) -> Result<(f64, StabilityLimit)> {
     let dt = needs_step(opts)?;
-    let limit = rk4_stability_limit(&model.linearize().0)?;
+    let limit = model_stability_limit(model)?;
     if dt > limit.dt_max {
         return Err(integration_error(
             0.0,

@@ -3,7 +3,40 @@
 
 use crate::error::{KdsError, Result};
 use crate::linear::balance;
+use crate::model::Model;
 use nalgebra::DMatrix;
+use std::cell::RefCell;
+
+/// Distinct linearizations whose limit each thread remembers.
+const MEMO: usize = 8;
+
+thread_local! {
+    static LIMITS: RefCell<Vec<(Vec<f64>, StabilityLimit)>> = const { RefCell::new(Vec::new()) };
+}
+
+/// [`rk4_stability_limit`] of `model`'s linearization, remembered per thread for the last few
+/// distinct matrices, keyed by their entries (so a changed model is never served a stale
+/// limit): it costs an eigen-decomposition (~0.4 ms), and a run asks for it twice — its
+/// default step and the check of the step — as a study does for every manoeuvre of a design.
+pub fn model_stability_limit(model: &Model) -> Result<StabilityLimit> {
+    let a = model.linearize().0;
+    LIMITS.with(|memo| {
+        if let Some((_, limit)) = memo
+            .borrow()
+            .iter()
+            .find(|(key, _)| key[..] == a.as_slice()[..])
+        {
+            return Ok(*limit);
+        }
+        let limit = rk4_stability_limit(&a)?;
+        let mut memo = memo.borrow_mut();
+        if memo.len() == MEMO {
+            memo.remove(0);
+        }
+        memo.push((a.as_slice().to_vec(), limit));
+        Ok(limit)
+    })
+}
 
 /// The largest stable RK4 step of a linear system and the mode that sets it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -115,6 +148,19 @@ mod tests {
         let (re, im) = lim.eigenvalue;
         let g = rk4_amplification(lim.dt_max * re, lim.dt_max * im);
         assert!((g - 1.0).abs() < 1e-9, "|R| = {g}");
+    }
+
+    #[test]
+    fn a_remembered_limit_follows_the_model() {
+        let mut m = Model::new(Suspension::Kds, Params::paper()).unwrap();
+        let direct = rk4_stability_limit(&m.linearize().0).unwrap();
+        assert_eq!(model_stability_limit(&m).unwrap(), direct);
+        assert_eq!(model_stability_limit(&m).unwrap(), direct);
+        // A stiffer hydraulic system after the first ask: the limit moves with it.
+        m.hydraulics.bulk_modulus *= 4.0;
+        let stiffer = model_stability_limit(&m).unwrap();
+        assert_eq!(stiffer, rk4_stability_limit(&m.linearize().0).unwrap());
+        assert!(stiffer.dt_max < 0.9 * direct.dt_max, "{stiffer:?} vs {direct:?}");
     }
 
     #[test]

@@ -5,7 +5,7 @@
 use super::{interruptible, threads_arg, to_pyerr, usize_arg, PyModel};
 use crate::error::KdsError;
 use crate::integrate::{
-    default_dt, rk4_stability_limit, simulate, simulate_many, Dynamics, EnergyTrack, Method,
+    default_dt, model_stability_limit, simulate, simulate_many, Dynamics, EnergyTrack, Method,
     SimOptions, SimWarning, StabilityLimit, Stats, Trajectory, DEFAULT_MAX_STEPS, DEFAULT_RTOL,
     DEFAULT_SAMPLE_DT, RK4_STEPS,
 };
@@ -659,8 +659,7 @@ fn trajectory_bytes(model: &PyModel, options: &PySimOptions, t_end: Option<f64>)
 /// The largest stable RK4 step of the vehicle's linear model.
 #[pyfunction]
 fn rk4_limit(model: &PyModel) -> PyResult<PyStabilityLimit> {
-    let (a, _) = model.inner.linearize();
-    let inner = rk4_stability_limit(&a).map_err(to_pyerr)?;
+    let inner = model_stability_limit(&model.inner).map_err(to_pyerr)?;
     Ok(PyStabilityLimit { inner })
 }
 
