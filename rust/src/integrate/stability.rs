@@ -5,37 +5,40 @@ use crate::error::{KdsError, Result};
 use crate::linear::balance;
 use crate::model::Model;
 use nalgebra::DMatrix;
-use std::cell::RefCell;
+use std::sync::Mutex;
 
-/// Distinct linearizations whose limit each thread remembers.
-const MEMO: usize = 8;
+/// Distinct linearizations whose limit is remembered.
+const MEMO: usize = 16;
 
-thread_local! {
-    static LIMITS: RefCell<Vec<(Vec<f64>, StabilityLimit)>> = const { RefCell::new(Vec::new()) };
-}
+/// Shared by all threads: a run's work goes to a per-call thread pool, so a thread-local memo
+/// would start empty every call.
+static LIMITS: Mutex<Vec<(Vec<f64>, StabilityLimit)>> = Mutex::new(Vec::new());
 
-/// [`rk4_stability_limit`] of `model`'s linearization, remembered per thread for the last few
-/// distinct matrices, keyed by their entries (so a changed model is never served a stale
-/// limit): it costs an eigen-decomposition (~0.4 ms), and a run asks for it twice — its
-/// default step and the check of the step — as a study does for every manoeuvre of a design.
+/// [`rk4_stability_limit`] of `model`'s linearization, remembered for the last few distinct
+/// matrices, keyed by their entries (so a changed model is never served a stale limit): it
+/// costs an eigen-decomposition (~0.4 ms), and a run asks for it twice — its default step and
+/// the check of the step — as a study does for every manoeuvre of a design.
 pub fn model_stability_limit(model: &Model) -> Result<StabilityLimit> {
     let a = model.linearize().0;
-    LIMITS.with(|memo| {
-        if let Some((_, limit)) = memo
-            .borrow()
-            .iter()
+    let remembered = |memo: &[(Vec<f64>, StabilityLimit)]| {
+        memo.iter()
             .find(|(key, _)| key[..] == a.as_slice()[..])
-        {
-            return Ok(*limit);
-        }
-        let limit = rk4_stability_limit(&a)?;
-        let mut memo = memo.borrow_mut();
+            .map(|(_, limit)| *limit)
+    };
+    // A poisoned lock only means another thread panicked while holding it: the entries are
+    // whole (pushed after their computation), so they are still right.
+    if let Some(limit) = remembered(&LIMITS.lock().unwrap_or_else(|e| e.into_inner())) {
+        return Ok(limit);
+    }
+    let limit = rk4_stability_limit(&a)?;
+    let mut memo = LIMITS.lock().unwrap_or_else(|e| e.into_inner());
+    if remembered(&memo).is_none() {
         if memo.len() == MEMO {
             memo.remove(0);
         }
         memo.push((a.as_slice().to_vec(), limit));
-        Ok(limit)
-    })
+    }
+    Ok(limit)
 }
 
 /// The largest stable RK4 step of a linear system and the mode that sets it.
@@ -160,7 +163,10 @@ mod tests {
         m.hydraulics.bulk_modulus *= 4.0;
         let stiffer = model_stability_limit(&m).unwrap();
         assert_eq!(stiffer, rk4_stability_limit(&m.linearize().0).unwrap());
-        assert!(stiffer.dt_max < 0.9 * direct.dt_max, "{stiffer:?} vs {direct:?}");
+        assert!(
+            stiffer.dt_max < 0.9 * direct.dt_max,
+            "{stiffer:?} vs {direct:?}"
+        );
     }
 
     #[test]
