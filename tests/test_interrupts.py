@@ -30,7 +30,9 @@ CASES: dict[str, tuple[str, str, str]] = {
     ),
     "simulate_exponential": (
         "",
-        "v.simulate(scenarios.fishhook(), t_end=20000.0, sample_dt=1.0, method='exponential')",
+        # Fixed steps: the error-controlled method strides over the quiet hours too fast.
+        "v.simulate(scenarios.fishhook(), t_end=20000.0, sample_dt=1.0, method='exponential', "
+        "dt=5e-3)",
         "v.simulate(scenarios.fishhook(), t_end=0.2, method='exponential')",
     ),
     "simulate_batch": (
