@@ -31,7 +31,10 @@ fn model_kernels(c: &mut Criterion) {
     second.dt = Some(1e-4);
     let run = simulate(&model, &input, &second).expect("runs");
     c.bench_function("channels_vkds_1001_samples", |b| {
-        b.iter(|| run.channels(black_box(&model)))
+        b.iter(|| {
+            run.channels(black_box(&model), None)
+                .expect("channels of the run")
+        })
     });
 }
 

@@ -17,6 +17,7 @@ from kds.errors import (
     InvalidParameterError,
     KdsError,
     MemoryLimitError,
+    UnknownChannelError,
 )
 from kds.limits import memory_limit, set_memory_limit
 from kds.parameters import PARAMETERS
@@ -33,6 +34,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidInputError",
     "MemoryLimitError",
+    "UnknownChannelError",
     "IntegrationError",
     "ConvergenceError",
     "scenarios",

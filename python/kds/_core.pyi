@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension ``kds._core`` (checked by ``python -m mypy.stubtest``)."""
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import final
 
 import numpy as np
@@ -477,7 +477,7 @@ class Trajectory:
     def stability(self) -> StabilityLimit | None: ...
     @property
     def channel_names(self) -> list[str]: ...
-    def channels(self) -> dict[str, _F64]: ...
+    def channels(self, names: Sequence[str] | None = None) -> dict[str, _F64]: ...
     def __len__(self) -> int: ...
     def __reduce__(
         self,

@@ -6,7 +6,8 @@ attributes, so a caller can catch by kind and still read the culprit::
     KdsError
     ├── InvalidParameterError (also ValueError)  .name .value .unit .reason
     ├── InvalidInputError     (also ValueError)  .what .reason
-    │   └── MemoryLimitError  (also MemoryError) .what .reason .bytes .limit
+    │   ├── MemoryLimitError  (also MemoryError) .what .reason .bytes .limit
+    │   └── UnknownChannelError (also KeyError)  .what .reason .channel
     ├── IntegrationError      (also RuntimeError) .t .dt .reason
     └── ConvergenceError      (also RuntimeError) .region .reason
 
@@ -25,6 +26,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidInputError",
     "MemoryLimitError",
+    "UnknownChannelError",
     "IntegrationError",
     "ConvergenceError",
 ]
@@ -108,6 +110,28 @@ class MemoryLimitError(InvalidInputError, MemoryError):
 
     bytes: float = math.nan
     limit: int = 0
+
+
+class UnknownChannelError(InvalidInputError, KeyError):
+    """A channel asked of a result that does not have it: a typo, a hydraulic channel of a
+    conventional vehicle, an energy channel of a run without ``energy=True``. The message says
+    which, with the closest names and every available one.
+
+    Attributes
+    ----------
+    what : str
+        ``'channel "<name>"'``.
+    reason : str
+        Why, the close matches and the available channels.
+    channel : str
+        The name asked for.
+    """
+
+    channel: str = ""
+
+    def __str__(self) -> str:
+        # The message itself, not KeyError's repr of it.
+        return Exception.__str__(self)
 
 
 class IntegrationError(KdsError, RuntimeError):

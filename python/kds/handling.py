@@ -151,8 +151,17 @@ def quasi_static(vehicle: Vehicle, u: npt.ArrayLike) -> _F64:
     return deviation
 
 
+#: The channels :func:`handling` reads of a quasi-static state.
+_HANDLING_CHANNELS = [
+    "roll",
+    "warp_moment",
+    *(f"{c}_{i}" for c in ("tyre_force", "tyre_load_ratio") for i in WHEELS),
+]
+
+
 def _channels(vehicle: Vehicle, u: _F64) -> dict[str, float]:
-    """The core's channels at the quasi-static state under ``u`` (a one-sample trajectory)."""
+    """The core's channels :func:`handling` reads at the quasi-static state under ``u`` (a
+    one-sample trajectory)."""
     n = vehicle.n_states
     x = (vehicle.equilibrium() + quasi_static(vehicle, u)).reshape(1, n)
     # Linear dynamics: the state is the linear model's quasi-static one.
@@ -168,7 +177,8 @@ def _channels(vehicle: Vehicle, u: _F64) -> dict[str, float]:
         None,
         "linear",
     )
-    return {name: float(values[0]) for name, values in trajectory.channels().items()}
+    channels = trajectory.channels(_HANDLING_CHANNELS)
+    return {name: float(values[0]) for name, values in channels.items()}
 
 
 @dataclass(frozen=True)

@@ -60,8 +60,8 @@ raw state is a channel too (``z_s``, ``phi_dot``, ``q_ft`` ...). With ``energy=T
 ``energy_stored``, ``work_input``, ``work_dissipated``, ``work_compressibility`` (J, integrated
 with the run's own integrator) and ``energy_residual`` = ΔE − W_in + W_diss + W_comp.
 
-The channels are derived by the core (``kds._core.Trajectory.channels``, on first use); this
-module only names, caches and tabulates them.
+The channels are derived by the core (``kds._core.Trajectory.channels``, on first use, only
+those asked for); this module only names, caches and tabulates them.
 """
 
 from __future__ import annotations
@@ -135,9 +135,10 @@ def default_dt(vehicle: VehicleLike, sample_dt: float = SAMPLE_DT) -> float:
 class SimResult:
     """A simulated history: ``.t`` (s) and channels by name (see the module docstring).
 
-    ``result["roll"]`` is an array over ``result.t``; ``result.channels`` lists the names;
-    :meth:`to_frame` gives a pandas DataFrame indexed by time. Pickles (the core trajectory
-    travels, the derived channels are derived again on first use).
+    ``result["roll"]`` is an array over ``result.t``, derived on first use (only what that
+    channel needs); :meth:`select` derives several in one call; ``result.channels`` lists the
+    names; :meth:`to_frame` gives a pandas DataFrame indexed by time. Pickles (the core
+    trajectory travels, the derived channels are derived again on first use).
 
     Attributes
     ----------
@@ -192,12 +193,17 @@ class SimResult:
         raised = trajectory.warnings
         self.warnings: list[str] = [msg for _, msg in raised]
         self.warning_times: list[float] = [t for t, _ in raised]
-        self._derived: dict[str, _F64] | None = None
+        # Channels derived so far, read-only, by name (each derived once, on first use).
+        self._derived: dict[str, _F64] = {}
 
     def __getstate__(self) -> dict[str, Any]:
         state = dict(self.__dict__)
-        state["_derived"] = None  # derived again on first use
+        state["_derived"] = {}  # derived again on first use
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._derived = {}  # also for results pickled when the cache was None until first use
 
     @property
     def derivatives(self) -> _F64:
@@ -206,36 +212,52 @@ class SimResult:
         return self.trajectory.derivatives
 
     @property
-    def _channels(self) -> dict[str, _F64]:
-        # Derived by the core on first use, then cached read-only.
-        if self._derived is None:
-            ch = self.trajectory.channels()
-            for array in ch.values():
-                array.setflags(write=False)
-            self._derived = ch
-        return self._derived
-
-    @property
     def channels(self) -> list[str]:
-        """Names of every channel."""
-        return list(self._channels)
+        """Names of every channel (listed without deriving any)."""
+        return self.trajectory.channel_names
+
+    def select(self, names: Iterable[str]) -> dict[str, _F64]:
+        """Several channels at once, derived in one call of the core, which computes only what
+        they need (ẋ only for an acceleration, the energy residual only when asked for).
+
+        Parameters
+        ----------
+        names : iterable of str
+            Channel names (see the module docstring); repeats are returned once.
+
+        Returns
+        -------
+        dict
+            {name: read-only array over ``t``}, in the order asked. Cached: ``result[name]``
+            and later calls return the same arrays.
+
+        Raises
+        ------
+        UnknownChannelError
+            A name that is not a channel of this result (a ``KeyError`` too), with the close
+            matches and the available channels.
+        """
+        if isinstance(names, str):
+            raise InvalidInputError.of(
+                "names", f"must be channel names, got the single string {names!r} (use [{names!r}])"
+            )
+        wanted = list(dict.fromkeys(names))
+        missing = [name for name in wanted if name not in self._derived]
+        if missing:
+            for name, array in self.trajectory.channels(missing).items():
+                array.setflags(write=False)
+                self._derived[name] = array
+        return {name: self._derived[name] for name in wanted}
 
     def __getitem__(self, name: str) -> _F64:
-        try:
-            return self._channels[name]
-        except KeyError:
-            hint = ""
-            if name in _KDS_ONLY and self.vehicle.suspension != "kds":
-                hint = " (a hydraulic channel: the conventional vehicle has no KDS circuits)"
-            raise KeyError(
-                f"no channel {name!r}{hint}; available: {', '.join(self._channels)}"
-            ) from None
+        derived = self._derived.get(name)
+        return derived if derived is not None else self.select([name])[name]
 
     def __contains__(self, name: object) -> bool:
-        return name in self._channels
+        return name in self.channels
 
     def __iter__(self) -> Iterator[str]:
-        return iter(self._channels)
+        return iter(self.channels)
 
     def __len__(self) -> int:
         return int(self.t.size)
@@ -251,14 +273,9 @@ class SimResult:
         """The channels (all by default) as a DataFrame indexed by time ``t`` (s)."""
         import pandas as pd
 
-        names = list(self._channels) if channels is None else list(channels)
+        names = self.channels if channels is None else list(channels)
         reserve("frame cells", len(names) * self.t.size, 8)  # pandas copies every column
-        data = {name: self[name] for name in names}
-        return pd.DataFrame(data, index=pd.Index(self.t, name="t"))
-
-
-#: Channels only a KDS vehicle has (asked of the core, not listed here).
-_KDS_ONLY = frozenset(_core.channel_names("kds")) - frozenset(_core.channel_names("conventional"))
+        return pd.DataFrame(self.select(names), index=pd.Index(self.t, name="t"))
 
 
 def _resolve(

@@ -17,6 +17,11 @@ pub enum KdsError {
     /// A state, input signal, option or array handed to the core is unusable.
     #[error("{what}: {reason}")]
     InvalidInput { what: String, reason: String },
+    /// A channel asked of a history that does not have it: a typo, a hydraulic channel of a
+    /// conventional vehicle, an energy channel of a run that did not track the energy.
+    /// `reason` says which, with the closest names and every available one.
+    #[error("channel {name:?}: {reason}")]
+    UnknownChannel { name: String, reason: String },
     /// A time integration cannot go on (blow-up, emptied chamber, step too large ...).
     #[error("integration failed at t = {t:.6} s (dt = {dt:.3e} s): {reason}")]
     Integration { t: f64, dt: f64, reason: String },

@@ -61,8 +61,9 @@ def _add_scenario_options(parser: argparse.ArgumentParser, make: Callable[..., A
 def _tyre_load_extremes(result: Any) -> tuple[float, str, float, float, str, float]:
     """The lowest and highest tyre load ratio over the wheels and the run, with where/when."""
     lows, highs = [], []
+    ratios = result.select([f"tyre_load_ratio_{wheel}" for wheel in handling.WHEELS])
     for wheel in handling.WHEELS:
-        ratio = result[f"tyre_load_ratio_{wheel}"]
+        ratio = ratios[f"tyre_load_ratio_{wheel}"]
         i, j = int(np.argmin(ratio)), int(np.argmax(ratio))
         lows.append((float(ratio[i]), wheel, float(result.t[i])))
         highs.append((float(ratio[j]), wheel, float(result.t[j])))

@@ -102,21 +102,29 @@ class _Outcome:
     warning: str | None = None
 
 
+_CHAMBERS = ("P_ft", "P_fb", "P_rt", "P_rb")
+
+
 def _manoeuvre_metrics(result: SimResult) -> dict[str, float]:
-    names = set(result.channels)
+    chambers = [c for c in _CHAMBERS if c in result.channels]
+    per_wheel = ("deflection_", "tyre_force_", "tyre_load_ratio_")
+    # One call of the core derives exactly these (no accelerations: no ẋ).
+    ch = result.select(
+        ["roll", "roll_rate", *(p + w for p in per_wheel for w in _WHEELS), *chambers]
+    )
+
+    def peak(name: str) -> float:
+        return float(np.max(np.abs(ch[name])))
+
     out = {
-        "peak_roll_deg": math.degrees(float(np.max(np.abs(result["roll"])))),
-        "peak_roll_rate_deg_s": math.degrees(float(np.max(np.abs(result["roll_rate"])))),
-        "peak_deflection_mm": 1e3
-        * max(float(np.max(np.abs(result[f"deflection_{w}"]))) for w in _WHEELS),
-        "min_tyre_load_ratio": min(float(np.min(result[f"tyre_load_ratio_{w}"])) for w in _WHEELS),
+        "peak_roll_deg": math.degrees(peak("roll")),
+        "peak_roll_rate_deg_s": math.degrees(peak("roll_rate")),
+        "peak_deflection_mm": 1e3 * max(peak(f"deflection_{w}") for w in _WHEELS),
+        "min_tyre_load_ratio": min(float(np.min(ch[f"tyre_load_ratio_{w}"])) for w in _WHEELS),
     }
     for w in _WHEELS:
-        out[f"peak_tyre_force_{w}"] = float(np.max(np.abs(result[f"tyre_force_{w}"])))
-    chambers = [c for c in ("P_ft", "P_fb", "P_rt", "P_rb") if c in names]
-    out["peak_pressure_bar"] = (
-        max(float(np.max(np.abs(result[c]))) for c in chambers) / 1e5 if chambers else math.nan
-    )
+        out[f"peak_tyre_force_{w}"] = peak(f"tyre_force_{w}")
+    out["peak_pressure_bar"] = max(peak(c) for c in chambers) / 1e5 if chambers else math.nan
     return out
 
 

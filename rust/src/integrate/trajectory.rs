@@ -4,6 +4,7 @@
 use super::stability::StabilityLimit;
 use super::system::{Linear, System};
 use super::Dynamics;
+use crate::error::Result;
 use crate::model::kernel::Constants;
 use crate::model::{Channels, Model, N_INPUTS};
 
@@ -67,25 +68,42 @@ pub struct Trajectory {
     pub dynamics: Dynamics,
 }
 
-/// Names of the energy channels, in the order [`Trajectory::channels`] appends them.
-pub const ENERGY_CHANNELS: [&str; 5] = [
-    "energy_stored",
-    "work_input",
-    "work_dissipated",
-    "work_compressibility",
-    "energy_residual",
+/// How an energy channel is read from the track.
+type EnergyColumn = fn(&EnergyTrack) -> Vec<f64>;
+
+/// The energy channels, in the order [`Trajectory::channels`] appends them, and how each is
+/// read from the track.
+const ENERGY_COLUMNS: [(&str, EnergyColumn); 5] = [
+    ("energy_stored", |e| e.stored.clone()),
+    ("work_input", |e| e.work_input.clone()),
+    ("work_dissipated", |e| e.work_dissipated.clone()),
+    ("work_compressibility", |e| e.work_compressibility.clone()),
+    ("energy_residual", EnergyTrack::residual),
 ];
 
+/// Names of the energy channels, in the order [`Trajectory::channels`] appends them.
+pub const ENERGY_CHANNELS: [&str; 5] = {
+    let mut names = [""; 5];
+    let mut k = 0;
+    while k < names.len() {
+        names[k] = ENERGY_COLUMNS[k].0;
+        k += 1;
+    }
+    names
+};
+
 impl Trajectory {
-    /// Every channel of this history for the `model` that produced it: the model's derived
-    /// channels ([`Model::channels`]) and, when the energy was tracked, the energy channels.
-    pub fn channels(&self, model: &Model) -> Channels {
+    /// The channels `wanted` names (all when None) of this history for the `model` that
+    /// produced it: the model's derived channels ([`Model::channels`]) and, when the energy was
+    /// tracked, the energy channels ([`channels_of`]).
+    pub fn channels(&self, model: &Model, wanted: Option<&[&str]>) -> Result<Channels> {
         channels_of(
             model,
             self.dynamics,
             &self.states,
             &self.inputs,
             self.energy.as_ref(),
+            wanted,
         )
     }
 
@@ -106,30 +124,86 @@ impl Trajectory {
     }
 }
 
-/// [`Trajectory::channels`] of sampled arrays held elsewhere (the binding keeps them in NumPy).
+/// Names of the channels [`channels_of`] derives for `model`, with `energy` tracked or not.
+pub fn channel_names_of(model: &Model, energy: bool) -> Vec<String> {
+    let mut names = model.channel_names();
+    if energy {
+        names.extend(ENERGY_CHANNELS.map(String::from));
+    }
+    names
+}
+
+/// [`Trajectory::channels`] of sampled arrays held elsewhere (the binding keeps them in NumPy):
+/// every channel when `wanted` is None (the model's, then the energy channels), otherwise the
+/// named ones in the order asked, each once. ẋ is evaluated only for a wanted acceleration, the
+/// energy residual only when asked for.
+///
+/// # Errors
+/// [`KdsError::UnknownChannel`] for a name that is no channel of this run.
 pub fn channels_of(
     model: &Model,
     dynamics: Dynamics,
     states: &[f64],
     inputs: &[f64],
     energy: Option<&EnergyTrack>,
-) -> Channels {
-    let derivatives = derivatives_of(model, dynamics, states, inputs);
-    let mut ch = model.channels(states, &derivatives, inputs);
-    if let Some(e) = energy {
-        let residual = e.residual();
-        let columns = [
-            &e.stored,
-            &e.work_input,
-            &e.work_dissipated,
-            &e.work_compressibility,
-            &residual,
-        ];
-        for (name, column) in ENERGY_CHANNELS.iter().zip(columns) {
-            ch.push(name, column);
+    wanted: Option<&[&str]>,
+) -> Result<Channels> {
+    let every = channel_names_of(model, energy.is_some());
+    let mut unique: Vec<&str> = Vec::new();
+    match wanted {
+        Some(names) => names.iter().for_each(|&n| {
+            if !unique.contains(&n) {
+                unique.push(n);
+            }
+        }),
+        None => unique.extend(every.iter().map(String::as_str)),
+    }
+    let (mut of_model, mut of_energy) = (Vec::new(), Vec::new());
+    for &name in &unique {
+        let energy_column = ENERGY_COLUMNS.iter().find(|(n, _)| *n == name);
+        match (energy, energy_column) {
+            (Some(track), Some((_, column))) => of_energy.push((name, track, column)),
+            _ if every.iter().any(|n| n == name) => of_model.push(name),
+            _ => {
+                let hint = energy_column
+                    .map(|_| "an energy channel: the run did not track the energy (energy=True)");
+                return Err(model.unknown_channel(name, &every, hint));
+            }
         }
     }
-    ch
+    // The columns returned, and ẋ while they are derived.
+    let samples = states.len().checked_div(model.n_states()).unwrap_or(0);
+    let scratch = if model.channels_read_derivatives(&of_model) {
+        model.n_states()
+    } else {
+        0
+    };
+    let count = (unique.len() + scratch) as f64 * samples as f64;
+    crate::limits::reserve("trajectory channels", count, 8)?;
+    let derived = model.channels(states, inputs, Some(&of_model), || {
+        derivatives_of(model, dynamics, states, inputs)
+    })?;
+    // In the order asked.
+    let mut columns: Vec<(&str, Vec<f64>)> = derived
+        .names
+        .iter()
+        .map(String::as_str)
+        .zip(derived.columns)
+        .collect();
+    columns.extend(
+        of_energy
+            .into_iter()
+            .map(|(name, track, column)| (name, column(track))),
+    );
+    let mut ch = Channels::default();
+    for name in unique {
+        if let Some(k) = columns.iter().position(|(n, _)| *n == name) {
+            let (_, column) = columns.swap_remove(k);
+            ch.names.push(name.to_string());
+            ch.columns.push(column);
+        }
+    }
+    Ok(ch)
 }
 
 /// [`Trajectory::derivatives`] of sampled arrays held elsewhere.
@@ -162,4 +236,96 @@ pub fn derivatives_of(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::KdsError;
+    use crate::integrate::{simulate, Method, SimOptions};
+    use crate::params::{Params, Suspension};
+    use crate::signal::InputSignal;
+
+    /// A 0.1 s run of `suspension` under a roll-moment pulse and a left-front road bump.
+    fn run(suspension: Suspension, dynamics: Dynamics, energy: bool) -> (Model, Trajectory) {
+        let model = Model::new(suspension, Params::paper()).unwrap();
+        let mut values = vec![0.0; 3 * N_INPUTS];
+        values[N_INPUTS] = 0.01;
+        values[N_INPUTS + 4] = 3000.0;
+        let input = InputSignal::uniform(0.0, 0.05, values).unwrap();
+        let mut o = SimOptions::new(Method::Rk4, dynamics, 0.1, 1e-3);
+        o.dt = Some(1e-4);
+        o.track_energy = energy;
+        let t = simulate(&model, &input, &o).unwrap();
+        (model, t)
+    }
+
+    fn bits(column: &[f64]) -> Vec<u64> {
+        column.iter().map(|v| v.to_bits()).collect()
+    }
+
+    #[test]
+    fn subsets_are_the_full_derivation_bit_for_bit_with_and_without_energy() {
+        let runs = [
+            (Suspension::Kds, Dynamics::Nonlinear, true),
+            (Suspension::Kds, Dynamics::Nonlinear, false),
+            (Suspension::Kds, Dynamics::Linear, false),
+            (Suspension::Conventional, Dynamics::Nonlinear, true),
+            (Suspension::Conventional, Dynamics::Linear, false),
+        ];
+        for (suspension, dynamics, energy) in runs {
+            let (model, t) = run(suspension, dynamics, energy);
+            let full = t.channels(&model, None).unwrap();
+            assert_eq!(full.names, channel_names_of(&model, energy));
+            assert!(full.columns.iter().all(|c| c.len() == t.len()));
+            // Every channel alone, and all of them in reverse order in one call.
+            for (name, column) in full.names.iter().zip(&full.columns) {
+                let one = t.channels(&model, Some(&[name.as_str()])).unwrap();
+                assert_eq!(bits(&one.columns[0]), bits(column), "{name}");
+            }
+            let reversed: Vec<&str> = full.names.iter().rev().map(String::as_str).collect();
+            let all = t.channels(&model, Some(&reversed)).unwrap();
+            assert_eq!(
+                all.names.iter().rev().collect::<Vec<_>>(),
+                full.names.iter().collect::<Vec<_>>()
+            );
+            for name in &full.names {
+                assert_eq!(
+                    bits(all.get(name).unwrap()),
+                    bits(full.get(name).unwrap()),
+                    "{name}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn an_energy_channel_of_an_untracked_run_says_how_to_track_it() {
+        let (model, t) = run(Suspension::Kds, Dynamics::Nonlinear, false);
+        let err = t
+            .channels(&model, Some(&["roll", "energy_residual"]))
+            .unwrap_err();
+        let KdsError::UnknownChannel { name, reason } = &err else {
+            panic!("{err:?}");
+        };
+        assert_eq!(name, "energy_residual");
+        assert!(
+            reason.contains("did not track the energy (energy=True)"),
+            "{reason}"
+        );
+        let (model, t) = run(Suspension::Kds, Dynamics::Nonlinear, true);
+        let err = t
+            .channels(&model, Some(&["work_inptu"]))
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("did you mean work_input?"), "{err}");
+        assert!(
+            err.ends_with("work_compressibility, energy_residual"),
+            "{err}"
+        );
+        let ch = t
+            .channels(&model, Some(&["energy_residual", "roll"]))
+            .unwrap();
+        assert_eq!(ch.columns[0], t.energy.as_ref().unwrap().residual());
+    }
 }

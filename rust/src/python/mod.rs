@@ -53,6 +53,14 @@ fn build_exception(py: Python<'_>, err: &KdsError) -> PyResult<PyErr> {
             "InvalidInputError",
             vec![attr(py, "what", what)?, attr(py, "reason", reason)?],
         ),
+        KdsError::UnknownChannel { name, reason } => (
+            "UnknownChannelError",
+            vec![
+                attr(py, "what", format!("channel {name:?}"))?,
+                attr(py, "reason", reason)?,
+                attr(py, "channel", name)?,
+            ],
+        ),
         KdsError::Integration { t, dt, reason } => (
             "IntegrationError",
             vec![

@@ -504,25 +504,32 @@ impl PyTrajectory {
     /// Names of the channels, in the order of [`channels`].
     #[getter]
     fn channel_names(&self) -> Vec<String> {
-        let mut names = self.model.channel_names();
-        if self.inner.energy.is_some() {
-            names.extend(crate::integrate::ENERGY_CHANNELS.map(String::from));
-        }
-        names
+        crate::integrate::trajectory::channel_names_of(&self.model, self.inner.energy.is_some())
     }
-    /// Every derived channel by name (SI; see `kds.simulation`), one array over the samples.
-    fn channels<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let count = self.channel_names().len() as f64 * self.samples as f64;
-        crate::limits::reserve("trajectory channels", count, 8).map_err(to_pyerr)?;
-        let ch = self.with_rows(py, |states, inputs| {
-            crate::integrate::trajectory::channels_of(
-                &self.model,
-                self.inner.dynamics,
-                states,
-                inputs,
-                self.inner.energy.as_ref(),
-            )
-        })?;
+    /// The derived channels by name (SI; see `kds.simulation`), one array over the samples:
+    /// every one when `names` is None, otherwise those named, in that order. Only what they
+    /// need is computed (ẋ only for an acceleration); the memory limit counts those columns.
+    #[pyo3(signature = (names=None))]
+    fn channels<'py>(
+        &self,
+        py: Python<'py>,
+        names: Option<Vec<String>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let wanted: Option<Vec<&str>> = names
+            .as_ref()
+            .map(|names| names.iter().map(String::as_str).collect());
+        let ch = self
+            .with_rows(py, |states, inputs| {
+                crate::integrate::trajectory::channels_of(
+                    &self.model,
+                    self.inner.dynamics,
+                    states,
+                    inputs,
+                    self.inner.energy.as_ref(),
+                    wanted.as_deref(),
+                )
+            })?
+            .map_err(to_pyerr)?;
         let d = PyDict::new(py);
         for (name, column) in ch.names.into_iter().zip(ch.columns) {
             d.set_item(name, PyArray1::from_vec(py, column))?;
