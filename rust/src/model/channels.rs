@@ -162,7 +162,10 @@ impl Model {
             vec![0.0; ns]
         };
         let width = selection.names.len();
-        let mut columns: Vec<Vec<f64>> = (0..width).map(|_| Vec::with_capacity(samples)).collect();
+        // Grown, not allocated at their final size up front: with exact capacities a pandas
+        // frame built next from all ~90 columns took twice as long (glibc then returned the
+        // freed columns to the system, and the next call faulted them in again).
+        let mut columns: Vec<Vec<f64>> = (0..width).map(|_| Vec::new()).collect();
         let mut keep = Keep {
             column_of: &selection.column_of,
             block: vec![0.0; BLOCK_SAMPLES * width],
