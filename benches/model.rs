@@ -1,6 +1,6 @@
 //! Criterion benches of the model kernels: one nonlinear RHS of the VKDS, 100 RK4 steps of it
 //! through the product's integrator (`integrate::simulate`), and the derived channels of a
-//! recorded second.
+//! recorded second (all of them, and the roll alone).
 use criterion::{criterion_group, criterion_main, Criterion};
 use kds::integrate::{simulate, Dynamics, Method, SimOptions};
 use kds::signal::InputSignal;
@@ -34,6 +34,12 @@ fn model_kernels(c: &mut Criterion) {
         b.iter(|| {
             run.channels(black_box(&model), None)
                 .expect("channels of the run")
+        })
+    });
+    c.bench_function("channels_vkds_roll_1001_samples", |b| {
+        b.iter(|| {
+            run.channels(black_box(&model), Some(&["roll"]))
+                .expect("the roll")
         })
     });
 }

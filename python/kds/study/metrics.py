@@ -106,7 +106,8 @@ _CHAMBERS = ("P_ft", "P_fb", "P_rt", "P_rb")
 
 
 def _manoeuvre_metrics(result: SimResult) -> dict[str, float]:
-    chambers = [c for c in _CHAMBERS if c in result.channels]
+    names = result.channels
+    chambers = [c for c in _CHAMBERS if c in names]
     per_wheel = ("deflection_", "tyre_force_", "tyre_load_ratio_")
     # One call of the core derives exactly these (no accelerations: no ẋ).
     ch = result.select(
