@@ -251,16 +251,19 @@ impl Model {
             }
             None => None,
         };
+        let close = close_matches(name, available);
+        let suggestion = (!close.is_empty()).then(|| format!("did you mean {}?", close.join(", ")));
+        let notes: Vec<String> = why
+            .map(String::from)
+            .into_iter()
+            .chain(suggestion)
+            .collect();
         let mut reason = format!(
             "not a channel of this {} vehicle's run",
             self.suspension.name()
         );
-        if let Some(why) = why {
-            reason.push_str(&format!(" ({why})"));
-        }
-        let close = close_matches(name, available);
-        if !close.is_empty() {
-            reason.push_str(&format!("; did you mean {}?", close.join(", ")));
+        if !notes.is_empty() {
+            reason.push_str(&format!(" ({})", notes.join("; ")));
         }
         reason.push_str(&format!("; available: {}", available.join(", ")));
         KdsError::UnknownChannel {
