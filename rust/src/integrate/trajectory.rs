@@ -139,7 +139,7 @@ pub fn channel_names_of(model: &Model, energy: bool) -> Vec<String> {
 /// energy residual only when asked for.
 ///
 /// # Errors
-/// [`KdsError::UnknownChannel`] for a name that is no channel of this run.
+/// [`crate::KdsError::UnknownChannel`] for a name that is no channel of this run.
 pub fn channels_of(
     model: &Model,
     dynamics: Dynamics,

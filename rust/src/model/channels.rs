@@ -55,8 +55,8 @@ trait Visit {
 }
 
 /// Samples whose values [`Keep`] gathers row by row before they go to their columns: writing
-/// each sample's values straight to ~90 columns touches ~90 pages per sample and runs at half
-/// the speed.
+/// each sample's values straight to ~90 columns touches ~90 pages per sample (measured 15 %
+/// slower for every channel of an 8,001-sample run).
 const BLOCK_SAMPLES: usize = 32;
 
 /// Writes the values of the selected channels of a sample into a row of a block.
@@ -90,8 +90,8 @@ impl Visit for Keep<'_> {
 /// How many close matches an unknown channel's error suggests.
 const MAX_SUGGESTIONS: usize = 3;
 
-/// The channels of `available` that wanted names select: for each channel of the walk, the
-/// output column it goes to (None: not wanted).
+/// The channels a request keeps: their names in the order asked and, for each channel of the
+/// walk, the output column it goes to (None: not wanted).
 struct Selection {
     names: Vec<String>,
     column_of: Vec<Option<usize>>,
