@@ -54,17 +54,18 @@ trait Visit {
     }
 }
 
-/// Samples whose values [`Keep`] gathers row by row before they go to their columns: writing
-/// each sample's values straight to ~90 columns touches ~90 pages per sample (measured 15 %
-/// slower for every channel of an 8,001-sample run).
+/// Samples whose values [`Keep`] gathers in a block (22 KiB for every VKDS channel: it stays in
+/// L1) before each channel's run is appended to its column. Writing each sample's values
+/// straight to ~90 columns touches ~90 pages per sample: every channel of an 8,001-sample run
+/// took 1.5× as long.
 const BLOCK_SAMPLES: usize = 32;
 
-/// Writes the values of the selected channels of a sample into a row of a block.
+/// Writes the values of the selected channels of a sample into a column of a block.
 struct Keep<'a> {
     column_of: &'a [Option<usize>],
-    /// `BLOCK_SAMPLES` rows of `width` values (one per selected channel).
+    /// For each selected channel, a run of `BLOCK_SAMPLES` values (one per sample).
     block: Vec<f64>,
-    /// Where the current sample's row starts in `block`.
+    /// The current sample's place in the block.
     row: usize,
     /// The walk's position in the current sample.
     next: usize,
@@ -77,7 +78,7 @@ impl Visit for Keep<'_> {
     #[inline(always)]
     fn put(&mut self, _: Name, value: impl FnOnce() -> f64) {
         if let Some(&Some(column)) = self.column_of.get(self.next) {
-            self.block[self.row + column] = value();
+            self.block[column * BLOCK_SAMPLES + self.row] = value();
         }
         self.next += 1;
     }
@@ -186,13 +187,13 @@ impl Model {
                 } else {
                     &derivatives[..]
                 };
-                (keep.row, keep.next) = (row * width, 0);
+                (keep.row, keep.next) = (row, 0);
                 let u = &inputs[k * N_INPUTS..(k + 1) * N_INPUTS];
                 self.walk(&states[rows], dx, u, &mut keep);
             }
-            let filled = &keep.block[..block.len() * width];
             for (c, column) in columns.iter_mut().enumerate() {
-                column.extend(filled.iter().skip(c).step_by(width.max(1)));
+                let start = c * BLOCK_SAMPLES;
+                column.extend_from_slice(&keep.block[start..start + block.len()]);
             }
         }
         Ok(Channels {
