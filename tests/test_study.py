@@ -541,3 +541,30 @@ def test_per_seed_rms_refuses_what_rms_acceleration_refuses() -> None:
         with pytest.raises(InvalidInputError) as info:
             ride.per_seed_rms(vehicle, "C", **kw)
         assert info.value.what.startswith(culprit), (kw, info.value)
+
+
+def test_a_manoeuvre_by_another_method_keeps_its_own_step(tmp_path: Path) -> None:
+    """Only RK4 takes the design's default step: the error-controlled exponential method and
+    the adaptive one run as a direct call without ``dt`` would (not at the RK4 step)."""
+    from kds import Vehicle, scenarios
+
+    params = {"speed_kmh": 36.0, "t_start": 0.2, "duration": 1.5}
+    for method in ("exponential", "adaptive"):
+        doc: dict[str, Any] = {
+            "study": {"name": f"by-{method}", "seed": 1, "vehicle": "kds"},
+            "factors": {"P_0": {"levels": [30e5, 40e5]}},
+            "sampling": {"method": "grid", "n": 2, "replicates": 1},
+            "analysis": [
+                {"kind": "manoeuvre", "scenario": "bump", "params": params, "method": method}
+            ],
+        }
+        s = Study.from_dict(doc)
+        frame = s.run(tmp_path / method, workers=1, progress=False)
+        for p0, got in zip(frame["P_0"], frame["bump.peak_roll_deg"], strict=True):
+            r = (
+                Vehicle.paper("kds")
+                .replace(P_0=p0)
+                .simulate(scenarios.bump(**params), method=method)
+            )
+            assert r.options is not None and r.options.dt is None
+            assert got == np.degrees(np.max(np.abs(r["roll"]))), (method, p0)

@@ -50,7 +50,7 @@ METRICS: dict[str, dict[str, tuple[str, str]]] = {
         ),
         "peak_pressure_bar": (
             "bar",
-            "largest |chamber pressure change| of the KDS cylinders (NaN for the VCS)",
+            "largest chamber pressure (absolute) of the KDS cylinders (NaN for the VCS)",
         ),
     },
     "ride": {
@@ -135,10 +135,16 @@ def _run_manoeuvre(
     o = analysis.options
     scenario = scenario_of(analysis)
     # Each design at its own step (a shared one would make a design's numbers depend on which
-    # designs share its task): one batch per distinct step.
-    by_step: dict[float, list[int]] = {}
+    # designs share its task): one batch per distinct step. Only RK4 takes the default step
+    # of the design; the other methods choose theirs (None: error-controlled or dt-free).
+    by_step: dict[float | None, list[int]] = {}
     for d, v in vehicles.items():
-        step = o["dt"] if o["dt"] is not None else default_dt(v)
+        if o["dt"] is not None:
+            step = o["dt"]
+        elif o["method"] == "rk4":
+            step = default_dt(v)
+        else:
+            step = None
         by_step.setdefault(step, []).append(d)
     out: dict[int, _Outcome] = {}
     for step, designs in by_step.items():
