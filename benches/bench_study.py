@@ -8,7 +8,8 @@
    seeds, 2 threads): the study's share of the direct throughput (target ≥ 85 %), and the
    values compared bit for bit.
 2. 1,000 nonlinear fishhook designs (RK4) as a local study (target < 60 s on 2 cores), beside
-   ``simulate_batch`` on the same designs.
+   ``simulate_batch`` on the same designs; and the same study by the error-controlled
+   exponential method (``method = "exponential"``), its peak roll against RK4's.
 3. The ride study of 1. on a 2-worker Dask LocalCluster: its share of the local study's
    throughput (target ≥ 70 %).
 """
@@ -16,6 +17,7 @@
 from __future__ import annotations
 
 import argparse
+import copy
 import os
 import shutil
 import tempfile
@@ -109,6 +111,17 @@ def main() -> None:
         print(
             f"fishhook, {f.n_runs} nonlinear RK4 designs: local study {t_fish:.1f} s "
             f"(target < 60 s; {counts}), simulate_batch alone {t_batch:.1f} s"
+        )
+        exp_spec = copy.deepcopy(FISHHOOK_SPEC)
+        exp_spec["analysis"][0]["method"] = "exponential"
+        fe = Study.from_dict(exp_spec)
+        t_exp, fexp = timed(lambda: fe.run(root / "fishhook-exp", workers=cores, progress=False))
+        rk4_roll = fish["fishhook.peak_roll_deg"].to_numpy()
+        exp_roll = fexp["fishhook.peak_roll_deg"].to_numpy()
+        print(
+            f"fishhook, the same {fe.n_runs} designs by the error-controlled exponential method: "
+            f"local study {t_exp:.1f} s; peak roll against RK4's within "
+            f"{np.nanmax(np.abs(exp_roll / rk4_roll - 1)):.1e} (relative)"
         )
 
         if not args.skip_dask:
