@@ -272,14 +272,6 @@ impl Samples {
     }
 }
 
-impl Stats {
-    fn accept(&mut self, h: f64) {
-        self.steps += 1;
-        self.dt_min = self.dt_min.min(h);
-        self.dt_max = self.dt_max.max(h);
-    }
-}
-
 /// Adaptive Dormand–Prince 5(4) from t = 0 to `span.t_end`; `x` holds the initial state (and
 /// zeroed work quadratures). Samples every `span.sample_dt` from the dense output.
 pub(crate) fn dopri_run<S: System>(

@@ -35,6 +35,15 @@ pub struct EnergyTrack {
     pub work_compressibility: Vec<f64>,
 }
 
+impl Stats {
+    /// Count an accepted step of length `h`.
+    pub(crate) fn accept(&mut self, h: f64) {
+        self.steps += 1;
+        self.dt_min = self.dt_min.min(h);
+        self.dt_max = self.dt_max.max(h);
+    }
+}
+
 impl EnergyTrack {
     /// ΔE − W_in + W_diss + W_comp at each sample: zero up to the integrator's error.
     pub fn residual(&self) -> Vec<f64> {

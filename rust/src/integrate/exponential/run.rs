@@ -57,11 +57,12 @@ impl<'i> Output<'i> {
         out
     }
 
-    /// The samples in (t, t1] of the accepted step from deviation `start` at t to the absolute
-    /// state `x` at t1: the one at t1 as it is, the others from the dense output, each from
-    /// the one before it (from the second on as a series when there are enough of them).
+    /// The accepted step from deviation `start` at t to the absolute state `x` at t1: its
+    /// samples in (t, t1] — the one at t1 as it is, the others from the dense output, each
+    /// from the one before it (from the second on as a series when there are enough of them) —
+    /// then the precharge watch at its end.
     #[allow(clippy::too_many_arguments)]
-    fn record_step<S: System>(
+    fn accepted<S: System>(
         &mut self,
         sys: &S,
         st: &mut Stepper<'_, S>,
@@ -111,6 +112,7 @@ impl<'i> Output<'i> {
                 .record(sys, self.times[end - 1], &x[..], &mut self.cursor);
         }
         self.next = end;
+        self.rec.watch(sys, t1, &x[..]);
         Ok(())
     }
 
@@ -207,12 +209,9 @@ pub(crate) fn exponential_run<S: System>(
         if !sys.healthy(&x[..]) {
             return Err(integration_error(t1, len, sys.diagnose(&x[..])));
         }
-        stats.steps += 1;
-        stats.dt_min = stats.dt_min.min(len);
-        stats.dt_max = stats.dt_max.max(len);
-        out.record_step(sys, &mut st, t, t1, before, x, tol)?;
+        stats.accept(len);
+        out.accepted(sys, &mut st, t, t1, before, x, tol)?;
         t = t1;
-        out.rec.watch(sys, t, &x[..]);
     }
     Ok(out.finish(stats, st.evals))
 }
@@ -334,12 +333,9 @@ pub(crate) fn exponential_adaptive_run<S: System>(
             };
             continue;
         }
-        stats.steps += 1;
-        stats.dt_min = stats.dt_min.min(len);
-        stats.dt_max = stats.dt_max.max(len);
-        out.record_step(sys, &mut st, t, t1, before, x, tol)?;
+        stats.accept(len);
+        out.accepted(sys, &mut st, t, t1, before, x, tol)?;
         t = t1;
-        out.rec.watch(sys, t, &x[..]);
         // The estimate is of the second-order method: error ∝ h³. A step cut short (at an
         // input sample or the lattice) does not shrink the next one.
         let grown = len * (0.9 * err.max(1e-12).powf(-1.0 / 3.0)).min(4.0);

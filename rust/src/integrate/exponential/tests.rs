@@ -99,6 +99,16 @@ fn a_pulse_inside_one_long_step_is_not_stepped_over() {
     }
 }
 
+/// A kicked, stroked deviation from equilibrium (the remainder is far from zero), and an
+/// input and its rate on the step.
+fn kicked(m: &Model) -> ([f64; BUF], [f64; N_INPUTS], [f64; N_INPUTS]) {
+    let mut y = [0.0; BUF];
+    y[m.hydraulic_offset()] = 3e5;
+    y[11 + crate::model::BETA] = 2.0;
+    y[crate::model::BETA] = 0.02;
+    (y, [0.0, 0.01, 0.0, 0.0, 2e3], [0.0, 0.1, 0.0, 0.0, 1e4])
+}
+
 #[test]
 fn the_dense_output_continued_sample_to_sample_ends_on_the_step() {
     // The dense output is the exact solution with the fitted quadratic remainder, so
@@ -108,12 +118,7 @@ fn the_dense_output_continued_sample_to_sample_ends_on_the_step() {
     let sys = Nonlinear::new(&m, false);
     let lin = Linearization::new(&sys, &m);
     let n = lin.n;
-    let mut y = [0.0; BUF];
-    // A kicked, stroked state: the remainder is far from zero.
-    y[m.hydraulic_offset()] = 3e5;
-    y[11 + crate::model::BETA] = 2.0;
-    y[crate::model::BETA] = 0.02;
-    let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0, 0.1, 0.0, 0.0, 1e4]);
+    let (mut y, u0, rate) = kicked(&m);
     let h = 0.02;
     let mut st = Stepper::new(&sys, lin, 1e-3);
     let start = y;
@@ -145,11 +150,7 @@ fn the_dense_series_is_the_dense_output_sample_by_sample() {
     let sys = Nonlinear::new(&m, false);
     let lin = Linearization::new(&sys, &m);
     let n = lin.n;
-    let mut y = [0.0; BUF];
-    y[m.hydraulic_offset()] = 3e5;
-    y[11 + crate::model::BETA] = 2.0;
-    y[crate::model::BETA] = 0.02;
-    let (u0, rate) = ([0.0, 0.01, 0.0, 0.0, 2e3], [0.0, 0.1, 0.0, 0.0, 1e4]);
+    let (mut y, u0, rate) = kicked(&m);
     let mut st = Stepper::new(&sys, lin, 5e-4);
     let start = y;
     let mut x = [0.0; BUF];
