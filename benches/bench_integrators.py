@@ -12,9 +12,9 @@ relative error, the steps taken. Not a test: run it by hand::
 
 Every method records the same samples (``--sample-dt``), and the error is measured on them.
 The time of a row is the run itself (the call that integrates and records the samples); the
-case's quantity is read from the result after the timing, because deriving the channels of the
-samples (``result["roll"]`` derives all of them) is the same work for every method at the same
-samples — its time is the row's ``read ms``. Other baselines (Numba, SciPy) are rows of the
+case's quantity is read from the result after the timing, because deriving a channel of the
+samples is the same work for every method at the same samples — its time is the row's ``read
+ms``. Other baselines (Numba, SciPy) are rows of the
 same :class:`Table`: give :meth:`Table.add` a callable that runs the solver and one that reads
 the case's quantity and the steps from what it returned (:attr:`Case.quantity` of a result, or
 the same number computed from another solver's samples).
