@@ -144,7 +144,10 @@ def add_simulate(sub: Any) -> None:
             "--t-end", type=positive, help="end time in s (default: the scenario's duration)"
         )
         one.add_argument(
-            "--dt", type=positive, help="step in s (default: the largest safe RK4 step)"
+            "--dt",
+            type=positive,
+            help="step in s (default: rk4 the largest safe step; exponential and adaptive "
+            "choose their own by the error estimate)",
         )
         one.add_argument(
             "--csv", metavar="FILE", help="write every channel to FILE (default: none)"
