@@ -20,12 +20,12 @@ The integration runs in the Rust core (``kds._core``), the GIL released:
   small nonlinear remainder by the Runge–Kutta stages, so the step is set by the mechanical
   time scale, not the RK4 stability limit. Without ``dt`` the step is error-controlled: the
   local error estimate (the difference to the second-order exponential method from the same
-  stages) ≤ ``atol + rtol |x|`` per state, steps of ``sample_dt`` times a power of two, at
-  most ``max_step``; with ``dt``, fixed steps of ``dt``. Either way every sample of the input
-  ends a step (none is stepped over, even from rest where the estimate is zero); output
-  samples inside a step come from its dense output (the exact solution with the step's
-  remainder fitted by a quadratic, order 3). Work and accuracy against RK4:
-  ``benches/bench_integrators.py``. ``dynamics="nonlinear"`` only.
+  stages) ≤ ``atol + rtol |x|`` per state, steps a power of two times a rung near 1 ms that
+  divides ``sample_dt``, at most ``max_step``; with ``dt``, fixed steps of ``dt``. Either way
+  every sample of the input ends a step (none is stepped over, even from rest where the
+  estimate is zero); output samples inside a step come from its dense output (the exact
+  solution with the step's remainder fitted by a quadratic, order 3). Work and accuracy
+  against RK4: ``benches/bench_integrators.py``. ``dynamics="nonlinear"`` only.
 
 Every run reports NaN/Inf, an emptied chamber, a non-positive pressure or a collapsed step
 with the time and the cause; a nonlinear VKDS run in which an accumulator falls below its
