@@ -22,6 +22,20 @@ pub(crate) struct Control<'a> {
     pub fsal: bool,
 }
 
+impl Control<'_> {
+    /// The root mean square over `n` states of e_i / (atol_i + rtol max(|x_i|, |x_new,i|)),
+    /// `state(i)` giving (e_i, x_i, x_new,i): a step is accepted when it is at most 1.
+    pub(super) fn error_norm(&self, n: usize, state: impl Fn(usize) -> (f64, f64, f64)) -> f64 {
+        let mut sum = 0.0;
+        for i in 0..n {
+            let (e, x, x_new) = state(i);
+            let sc = self.atol[i] + self.rtol * x.abs().max(x_new.abs());
+            sum += (e / sc).powi(2);
+        }
+        (sum / n as f64).sqrt()
+    }
+}
+
 // Dormand–Prince 5(4) tableau (Hairer, Nørsett & Wanner, Solving ODEs I, p. 178) and the
 // coefficients of its 4th-order continuous extension (Hairer's DOPRI5 code, CONTD5).
 const C: [f64; 7] = [0.0, 0.2, 0.3, 0.8, 8.0 / 9.0, 1.0, 1.0];
@@ -169,16 +183,13 @@ impl<'s, S: System> Stepper<'s, S> {
             }
         }
         self.evals += 6;
-        let mut err = 0.0;
-        for i in 0..n {
+        ctl.error_norm(n, |i| {
             let mut e = 0.0;
             for (j, ej) in E.iter().enumerate() {
                 e += ej * self.k[j][i];
             }
-            let sc = ctl.atol[i] + ctl.rtol * x[i].abs().max(self.x_new[i].abs());
-            err += (h * e / sc).powi(2);
-        }
-        (err / n as f64).sqrt()
+            (h * e, x[i], self.x_new[i])
+        })
     }
 
     /// Dense output coefficients of the accepted step h from x to `x_new`.

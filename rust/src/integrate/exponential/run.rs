@@ -268,7 +268,7 @@ pub(super) fn lattice_after(t: f64, h: f64, tol: f64) -> f64 {
 /// second-order exponential method from the same stages, 2h (φ₂ − 2φ₃)(N_b + N_c − N_a − N_d)
 /// — stays within `atol + rtol |x|` per state (root mean square, as the adaptive
 /// Dormand–Prince); the solution advances with the fourth-order result. Steps are rungs of
-/// a [`Ladder`] of the sample spacing, at most `ctl.max_step`, and end at every input sample.
+/// a [`Ladder`] on [`ladder_base`], at most `ctl.max_step`, and end at every input sample.
 pub(crate) fn exponential_adaptive_run<S: System>(
     sys: &S,
     model: &Model,
@@ -311,13 +311,7 @@ pub(crate) fn exponential_adaptive_run<S: System>(
         let before = y;
         st.step(len, &mut y, &u0, &rate, x)?;
         st.error_estimate(&mut error);
-        let mut sum = 0.0;
-        for i in 0..n {
-            let x0 = st.lin.x_eq[i] + before[i];
-            let sc = ctl.atol[i] + ctl.rtol * x0.abs().max(x[i].abs());
-            sum += (error[i] / sc).powi(2);
-        }
-        let err = (sum / n as f64).sqrt();
+        let err = ctl.error_norm(n, |i| (error[i], st.lin.x_eq[i] + before[i], x[i]));
         let healthy = sys.healthy(&x[..]);
         if !(err.is_finite() && healthy) || err > 1.0 {
             // Rejected: back to the step's start, shorter (much shorter out of the domain).
