@@ -4,6 +4,16 @@
 //! run alone: every lane sees the same IEEE operations in the same order (Rust never fuses a
 //! multiply and an add on its own, and no operation here depends on the lane count).
 //!
+//! `Lanes<4, true>` is the same four lanes with explicit AVX instructions for the arithmetic
+//! (one 256-bit register each): left to itself, the compiler's vectorizer may pack the kernel's
+//! 4 × 4 blocks (four stations × four lanes) across stations instead, with a transpose per
+//! operation — which it did in the extension module but not in the benchmark binary, for the
+//! same source (the batch ran at half speed from Python). The explicit form fixes the packing
+//! wherever the loop is compiled. Its contract: a `Lanes<_, true>` is only ever computed with in
+//! code reached after `is_x86_feature_detected!("avx2")` (the batch entry,
+//! `integrate::lockstep`); debug builds assert it. Other widths, and other architectures, use
+//! the portable arithmetic whatever the flag says.
+//!
 //! The transcendentals the hot loop needs are here too, in plain arithmetic and bit operations
 //! (no libm call), so that they vectorize and give every lane the same bits: [`Power`], the gas
 //! law's r^(1/n) by table (relative error below 2e-15, tested), and for its rare out-of-table
@@ -14,20 +24,24 @@
 // double the algorithm's error analysis assumes).
 #![allow(clippy::excessive_precision)]
 
-use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+use std::ops::{Add, AddAssign, Div, DivAssign, Mul, MulAssign, Neg, Sub, SubAssign};
 
-/// `W` values, one per run of a batch.
+/// `W` values, one per run of a batch; `AVX`: explicit AVX arithmetic for `W = 4` (see the
+/// module's contract).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(transparent)]
-pub struct Lanes<const W: usize>(pub [f64; W]);
+pub struct Lanes<const W: usize, const AVX: bool = false>(pub [f64; W]);
 
-impl<const W: usize> Default for Lanes<W> {
+impl<const W: usize, const AVX: bool> Default for Lanes<W, AVX> {
     fn default() -> Self {
         Lanes([0.0; W])
     }
 }
 
-impl<const W: usize> Lanes<W> {
+impl<const W: usize, const AVX: bool> Lanes<W, AVX> {
+    /// Whether this width and flag take the explicit AVX arithmetic.
+    const EXPLICIT_AVX: bool = AVX && W == 4 && cfg!(target_arch = "x86_64");
+
     pub const ZERO: Self = Lanes([0.0; W]);
 
     #[inline(always)]
@@ -59,61 +73,115 @@ impl<const W: usize> Lanes<W> {
 
     #[inline(always)]
     pub fn abs(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if Self::EXPLICIT_AVX {
+            return avx::abs(self);
+        }
         self.map(f64::abs)
+    }
+}
+
+/// The arithmetic of `Lanes<4, true>`: the same IEEE operations as the portable form, one AVX
+/// instruction for all four lanes (sign operations as bit masks, as `-x` and `abs` are).
+#[cfg(target_arch = "x86_64")]
+mod avx {
+    use super::Lanes;
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_andnot_pd, _mm256_div_pd, _mm256_loadu_pd, _mm256_mul_pd,
+        _mm256_set1_pd, _mm256_storeu_pd, _mm256_sub_pd, _mm256_xor_pd,
+    };
+
+    #[inline(always)]
+    fn load<const W: usize, const AVX: bool>(a: &Lanes<W, AVX>) -> __m256d {
+        debug_assert!(W == 4 && std::arch::is_x86_feature_detected!("avx"));
+        // SAFETY: W == 4 (the callers' `EXPLICIT_AVX`): four f64 are read; AVX is present
+        // (the module's contract).
+        unsafe { _mm256_loadu_pd(a.0.as_ptr()) }
+    }
+
+    #[inline(always)]
+    fn store<const W: usize, const AVX: bool>(v: __m256d) -> Lanes<W, AVX> {
+        let mut out = Lanes::ZERO;
+        // SAFETY: as in `load`: four f64 are written.
+        unsafe { _mm256_storeu_pd(out.0.as_mut_ptr(), v) };
+        out
+    }
+
+    macro_rules! binary {
+        ($name:ident, $intrinsic:ident) => {
+            #[inline(always)]
+            pub fn $name<const W: usize, const AVX: bool>(
+                a: Lanes<W, AVX>,
+                b: Lanes<W, AVX>,
+            ) -> Lanes<W, AVX> {
+                // SAFETY: AVX is present (the module's contract).
+                store(unsafe { $intrinsic(load(&a), load(&b)) })
+            }
+        };
+    }
+    binary!(add, _mm256_add_pd);
+    binary!(sub, _mm256_sub_pd);
+    binary!(mul, _mm256_mul_pd);
+    binary!(div, _mm256_div_pd);
+
+    #[inline(always)]
+    pub fn neg<const W: usize, const AVX: bool>(a: Lanes<W, AVX>) -> Lanes<W, AVX> {
+        // SAFETY: AVX is present (the module's contract).
+        store(unsafe { _mm256_xor_pd(load(&a), _mm256_set1_pd(-0.0)) })
+    }
+
+    #[inline(always)]
+    pub fn abs<const W: usize, const AVX: bool>(a: Lanes<W, AVX>) -> Lanes<W, AVX> {
+        // SAFETY: AVX is present (the module's contract).
+        store(unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), load(&a)) })
     }
 }
 
 macro_rules! lane_op {
     ($trait:ident, $method:ident, $op:tt, $assign_trait:ident, $assign:ident) => {
-        impl<const W: usize> $trait for Lanes<W> {
+        impl<const W: usize, const AVX: bool> $trait for Lanes<W, AVX> {
             type Output = Self;
             #[inline(always)]
             fn $method(self, rhs: Self) -> Self {
+                #[cfg(target_arch = "x86_64")]
+                if Self::EXPLICIT_AVX {
+                    return avx::$method(self, rhs);
+                }
                 self.zip(rhs, |a, b| a $op b)
             }
         }
-        impl<const W: usize> $assign_trait for Lanes<W> {
+        impl<const W: usize, const AVX: bool> $assign_trait for Lanes<W, AVX> {
             /// As a whole-value update: lane-by-lane stores read back as one vector would
             /// defeat store forwarding (it cost the batch loop half its speed).
             #[inline(always)]
             fn $assign(&mut self, rhs: Self) {
-                *self = self.zip(rhs, |a, b| a $op b);
+                *self = *self $op rhs;
             }
         }
     };
 }
 lane_op!(Add, add, +, AddAssign, add_assign);
 lane_op!(Sub, sub, -, SubAssign, sub_assign);
-
-impl<const W: usize> Mul for Lanes<W> {
-    type Output = Self;
-    #[inline(always)]
-    fn mul(self, rhs: Self) -> Self {
-        self.zip(rhs, |a, b| a * b)
-    }
-}
-
-impl<const W: usize> Div for Lanes<W> {
-    type Output = Self;
-    #[inline(always)]
-    fn div(self, rhs: Self) -> Self {
-        self.zip(rhs, |a, b| a / b)
-    }
-}
+lane_op!(Mul, mul, *, MulAssign, mul_assign);
+lane_op!(Div, div, /, DivAssign, div_assign);
 
 /// A scalar times every lane (the step sizes and RK4 weights are the same for all lanes).
-impl<const W: usize> Mul<Lanes<W>> for f64 {
-    type Output = Lanes<W>;
+impl<const W: usize, const AVX: bool> Mul<Lanes<W, AVX>> for f64 {
+    type Output = Lanes<W, AVX>;
     #[inline(always)]
-    fn mul(self, rhs: Lanes<W>) -> Lanes<W> {
-        rhs.map(|b| self * b)
+    fn mul(self, rhs: Lanes<W, AVX>) -> Lanes<W, AVX> {
+        Lanes::splat(self) * rhs
     }
 }
 
-impl<const W: usize> Neg for Lanes<W> {
+impl<const W: usize, const AVX: bool> Neg for Lanes<W, AVX> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if Self::EXPLICIT_AVX {
+            return avx::neg(self);
+        }
         self.map(|a| -a)
     }
 }
@@ -288,12 +356,12 @@ impl Power {
 /// manipulation and the arithmetic on whole lanes (the batch loop's gas law). Each lane gets
 /// the bits [`Power::pow`] gives it.
 #[derive(Clone, Debug)]
-pub struct PowerLanes<const W: usize> {
+pub struct PowerLanes<const W: usize, const AVX: bool = false> {
     tables: [Power; W],
-    series: [Lanes<W>; 5],
+    series: [Lanes<W, AVX>; 5],
 }
 
-impl<const W: usize> PowerLanes<W> {
+impl<const W: usize, const AVX: bool> PowerLanes<W, AVX> {
     pub fn new(exponents: [f64; W]) -> Self {
         let tables = exponents.map(Power::new);
         let mut series = [Lanes::ZERO; 5];
@@ -307,7 +375,7 @@ impl<const W: usize> PowerLanes<W> {
 
     /// r^a lane by lane.
     #[inline(always)]
-    pub fn pow(&self, r: Lanes<W>) -> Lanes<W> {
+    pub fn pow(&self, r: Lanes<W, AVX>) -> Lanes<W, AVX> {
         // Non-short-circuit, so that the test is one vector comparison; NaN fails it.
         let mut in_table = true;
         for l in 0..W {
@@ -326,7 +394,7 @@ impl<const W: usize> PowerLanes<W> {
 
     /// [`Power::by_table`] on every lane, the same operations in the same order.
     #[inline(always)]
-    fn by_table(&self, r: Lanes<W>) -> Lanes<W> {
+    fn by_table(&self, r: Lanes<W, AVX>) -> Lanes<W, AVX> {
         let (mut m, mut m_j) = (r, r);
         let (mut octave, mut mantissa, mut inverse) = (r, r, r);
         for l in 0..W {
@@ -411,8 +479,59 @@ mod tests {
     }
 
     #[test]
+    fn avx_lanes_agree_with_portable_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return; // the contract: no AVX lanes without AVX
+        }
+        let values = [
+            0.3,
+            -1.7,
+            2.5e5,
+            1e-300,
+            -0.0,
+            0.0,
+            5e-324,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::MAX,
+        ];
+        // A NaN result's sign and payload are not specified by Rust (LLVM may swap the
+        // operands of a product): any NaN matches any NaN; every other result bit for bit.
+        let bits = |x: [f64; 4]| x.map(|v| if v.is_nan() { u64::MAX } else { v.to_bits() });
+        for (i, &a) in values.iter().enumerate() {
+            let x = [
+                a,
+                values[(i + 1) % 12],
+                values[(i + 5) % 12],
+                values[(i + 7) % 12],
+            ];
+            for &b in &values {
+                let y = [b, values[(i + 3) % 12], a, values[(i + 11) % 12]];
+                let (px, py) = (Lanes::<4, false>(x), Lanes::<4, false>(y));
+                let (vx, vy) = (Lanes::<4, true>(x), Lanes::<4, true>(y));
+                assert_eq!(bits((px + py).0), bits((vx + vy).0), "{x:?} + {y:?}");
+                assert_eq!(bits((px - py).0), bits((vx - vy).0), "{x:?} - {y:?}");
+                assert_eq!(bits((px * py).0), bits((vx * vy).0), "{x:?} * {y:?}");
+                assert_eq!(bits((px / py).0), bits((vx / vy).0), "{x:?} / {y:?}");
+                assert_eq!(bits((b * px).0), bits((b * vx).0), "{b} * {x:?}");
+                assert_eq!(bits((-px).0), bits((-vx).0), "-{x:?}");
+                assert_eq!(bits(px.abs().0), bits(vx.abs().0), "|{x:?}|");
+                let (mut pa, mut va) = (px, vx);
+                pa -= py;
+                va -= vy;
+                pa += px;
+                va += vx;
+                assert_eq!(bits(pa.0), bits(va.0));
+            }
+        }
+    }
+
+    #[test]
     fn lanes_agree_with_scalars_bit_for_bit() {
-        let x = Lanes([0.3, 1.7, 2.5e5, 1e-3]);
+        let x = Lanes::<4>([0.3, 1.7, 2.5e5, 1e-3]);
         let y = Lanes([-1.0, 0.25, 3.0, 7.5]);
         let z = (x.map(ln) * y).map(exp) + x / y - 2.0 * x;
         for l in 0..4 {

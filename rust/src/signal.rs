@@ -205,14 +205,14 @@ impl Cursor<'_> {
 /// The signals of `W` lockstep runs that share their sample times, interleaved lane-innermost:
 /// one segment search for all lanes and the interpolation on whole lanes. Each lane gets the
 /// bits its own [`Cursor::value`] would give (the same operations in the same order).
-pub struct SharedSignals<'a, const W: usize> {
+pub struct SharedSignals<'a, const W: usize, const AVX: bool = false> {
     /// Over the first signal: its times are every lane's.
     cursor: Cursor<'a>,
-    values: Vec<[Lanes<W>; N_INPUTS]>,
-    slopes: Vec<[Lanes<W>; N_INPUTS]>,
+    values: Vec<[Lanes<W, AVX>; N_INPUTS]>,
+    slopes: Vec<[Lanes<W, AVX>; N_INPUTS]>,
 }
 
-impl<'a, const W: usize> SharedSignals<'a, W> {
+impl<'a, const W: usize, const AVX: bool> SharedSignals<'a, W, AVX> {
     /// The interleaved copy costs 2 · 8 · W · 5 bytes per sample: above this the lanes keep
     /// their own cursors rather than double a long road's memory.
     const MAX_BYTES: usize = 32 << 20;
@@ -248,7 +248,7 @@ impl<'a, const W: usize> SharedSignals<'a, W> {
 
     /// Every lane's input at `t` ([`Cursor::seek`], then [`Cursor::value`]).
     #[inline(always)]
-    pub fn value(&mut self, t: f64) -> [Lanes<W>; N_INPUTS] {
+    pub fn value(&mut self, t: f64) -> [Lanes<W, AVX>; N_INPUTS] {
         self.cursor.seek(t);
         let k = self.cursor.segment;
         let mut value = self.values[k];

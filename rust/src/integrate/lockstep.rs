@@ -40,32 +40,37 @@ pub(crate) struct Lane<'a> {
 }
 
 /// The model's equations for the state size `N` (14: VCS, 32: VKDS).
-trait Equations<const W: usize, const N: usize> {
-    fn rhs(c: &Constants<W>, x: &[Lanes<W>; N], u: &[Lanes<W>; N_INPUTS], dx: &mut [Lanes<W>; N]);
+trait Equations<const W: usize, const AVX: bool, const N: usize> {
+    fn rhs(
+        c: &Constants<W, AVX>,
+        x: &[Lanes<W, AVX>; N],
+        u: &[Lanes<W, AVX>; N_INPUTS],
+        dx: &mut [Lanes<W, AVX>; N],
+    );
 }
 
 struct Vcs;
 struct Kds;
 
-impl<const W: usize> Equations<W, N_VCS> for Vcs {
+impl<const W: usize, const AVX: bool> Equations<W, AVX, N_VCS> for Vcs {
     #[inline(always)]
     fn rhs(
-        c: &Constants<W>,
-        x: &[Lanes<W>; N_VCS],
-        u: &[Lanes<W>; N_INPUTS],
-        dx: &mut [Lanes<W>; N_VCS],
+        c: &Constants<W, AVX>,
+        x: &[Lanes<W, AVX>; N_VCS],
+        u: &[Lanes<W, AVX>; N_INPUTS],
+        dx: &mut [Lanes<W, AVX>; N_VCS],
     ) {
         c.rhs_vcs(x, u, dx)
     }
 }
 
-impl<const W: usize> Equations<W, N_KDS> for Kds {
+impl<const W: usize, const AVX: bool> Equations<W, AVX, N_KDS> for Kds {
     #[inline(always)]
     fn rhs(
-        c: &Constants<W>,
-        x: &[Lanes<W>; N_KDS],
-        u: &[Lanes<W>; N_INPUTS],
-        dx: &mut [Lanes<W>; N_KDS],
+        c: &Constants<W, AVX>,
+        x: &[Lanes<W, AVX>; N_KDS],
+        u: &[Lanes<W, AVX>; N_INPUTS],
+        dx: &mut [Lanes<W, AVX>; N_KDS],
     ) {
         c.rhs_kds(x, u, dx)
     }
@@ -75,26 +80,26 @@ impl<const W: usize> Equations<W, N_KDS> for Kds {
 /// interrupt ends them all). Inlined, so that a caller compiled for wider vectors (the AVX2
 /// batch entry) compiles the whole loop for them.
 #[inline(always)]
-pub(crate) fn rk4_lockstep<const W: usize>(
+pub(crate) fn rk4_lockstep<const W: usize, const AVX: bool>(
     lanes: [Lane<'_>; W],
     span: &Span,
     dt: f64,
 ) -> Result<[Result<Trajectory>; W]> {
     match lanes[0].model.suspension {
-        Suspension::Conventional => run::<W, N_VCS, Vcs>(lanes, span, dt),
-        Suspension::Kds => run::<W, N_KDS, Kds>(lanes, span, dt),
+        Suspension::Conventional => run::<W, AVX, N_VCS, Vcs>(lanes, span, dt),
+        Suspension::Kds => run::<W, AVX, N_KDS, Kds>(lanes, span, dt),
     }
 }
 
 /// Where a group's stepping reads its inputs: one interleaved table when the lanes' signals
 /// share their sample times (the usual batch: one scenario or one road grid), else one cursor
 /// per lane. A lone run keeps its cursor (a copy would buy it nothing).
-enum GroupInputs<'a, const W: usize> {
-    Shared(SharedSignals<'a, W>),
+enum GroupInputs<'a, const W: usize, const AVX: bool> {
+    Shared(SharedSignals<'a, W, AVX>),
     PerLane([Cursor<'a>; W]),
 }
 
-impl<'a, const W: usize> GroupInputs<'a, W> {
+impl<'a, const W: usize, const AVX: bool> GroupInputs<'a, W, AVX> {
     fn new(lanes: &[Lane<'a>; W]) -> Self {
         let signals: [&'a InputSignal; W] = std::array::from_fn(|l| lanes[l].input);
         match (W > 1).then(|| SharedSignals::new(signals)).flatten() {
@@ -104,7 +109,7 @@ impl<'a, const W: usize> GroupInputs<'a, W> {
     }
 
     #[inline(always)]
-    fn at(&mut self, t: f64) -> [Lanes<W>; N_INPUTS] {
+    fn at(&mut self, t: f64) -> [Lanes<W, AVX>; N_INPUTS] {
         match self {
             GroupInputs::Shared(shared) => shared.value(t),
             GroupInputs::PerLane(cursors) => inputs_at(cursors, t),
@@ -114,7 +119,10 @@ impl<'a, const W: usize> GroupInputs<'a, W> {
 
 /// The inputs of every lane at `t` from their cursors (each seeks the segment holding `t`).
 #[inline(always)]
-fn inputs_at<const W: usize>(cursors: &mut [Cursor<'_>; W], t: f64) -> [Lanes<W>; N_INPUTS] {
+fn inputs_at<const W: usize, const AVX: bool>(
+    cursors: &mut [Cursor<'_>; W],
+    t: f64,
+) -> [Lanes<W, AVX>; N_INPUTS] {
     let mut u = [Lanes::ZERO; N_INPUTS];
     for (l, cursor) in cursors.iter_mut().enumerate() {
         cursor.seek(t);
@@ -126,7 +134,10 @@ fn inputs_at<const W: usize>(cursors: &mut [Cursor<'_>; W], t: f64) -> [Lanes<W>
     u
 }
 
-fn lane_state<const W: usize, const N: usize>(x: &[Lanes<W>; N], l: usize) -> [f64; N] {
+fn lane_state<const W: usize, const AVX: bool, const N: usize>(
+    x: &[Lanes<W, AVX>; N],
+    l: usize,
+) -> [f64; N] {
     let mut state = [0.0; N];
     for i in 0..N {
         state[i] = x[i].0[l];
@@ -136,12 +147,12 @@ fn lane_state<const W: usize, const N: usize>(x: &[Lanes<W>; N], l: usize) -> [f
 
 /// The stage derivatives and stage state of one RK4 step, kept across steps (every entry is
 /// written before it is read, so they are never cleared).
-struct Work<const W: usize, const N: usize> {
-    k: [[Lanes<W>; N]; 4],
-    stage: [Lanes<W>; N],
+struct Work<const W: usize, const AVX: bool, const N: usize> {
+    k: [[Lanes<W, AVX>; N]; 4],
+    stage: [Lanes<W, AVX>; N],
 }
 
-impl<const W: usize, const N: usize> Work<W, N> {
+impl<const W: usize, const AVX: bool, const N: usize> Work<W, AVX, N> {
     fn new() -> Self {
         Work {
             k: [[Lanes::ZERO; N]; 4],
@@ -153,12 +164,12 @@ impl<const W: usize, const N: usize> Work<W, N> {
 /// One RK4 step of all lanes from `x` at `t` (inputs `u0` at t, `uh` at t + dt/2, `u1` at
 /// t + dt), in the arithmetic order of [`super::rk4`].
 #[inline(always)]
-fn step<const W: usize, const N: usize, E: Equations<W, N>>(
-    c: &Constants<W>,
-    x: &mut [Lanes<W>; N],
-    inputs: [&[Lanes<W>; N_INPUTS]; 3],
+fn step<const W: usize, const AVX: bool, const N: usize, E: Equations<W, AVX, N>>(
+    c: &Constants<W, AVX>,
+    x: &mut [Lanes<W, AVX>; N],
+    inputs: [&[Lanes<W, AVX>; N_INPUTS]; 3],
     dt: f64,
-    work: &mut Work<W, N>,
+    work: &mut Work<W, AVX, N>,
 ) {
     let [u0, uh, u1] = inputs;
     let (half, sixth) = (0.5 * dt, dt / 6.0);
@@ -183,20 +194,25 @@ fn step<const W: usize, const N: usize, E: Equations<W, N>>(
 }
 
 #[inline(always)]
-fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
+fn run<
+    const W: usize,
+    const AVX: bool,
+    const N: usize,
+    E: Equations<W, AVX, N> + Equations<1, false, N>,
+>(
     lanes: [Lane<'_>; W],
     span: &Span,
     dt: f64,
 ) -> Result<[Result<Trajectory>; W]> {
     let (steps, stride) = fixed_step_grid(span.t_end, dt, span.sample_dt, span.max_steps)?;
     let models: [&Model; W] = std::array::from_fn(|l| lanes[l].model);
-    let c = Constants::<W>::new(models);
+    let c = Constants::<W, AVX>::new(models);
     let suspension = models[0].suspension;
     let systems: [Nonlinear<'_>; W] = std::array::from_fn(|l| Nonlinear::new(models[l], false));
     let mut recorders: [Recorder; W] =
         std::array::from_fn(|l| Recorder::new(N, steps / stride + 2, false, models[l].params.P_p));
     let mut cursors: [Cursor<'_>; W] = std::array::from_fn(|l| lanes[l].input.cursor());
-    let mut x: [Lanes<W>; N] =
+    let mut x: [Lanes<W, AVX>; N] =
         std::array::from_fn(|i| Lanes(std::array::from_fn(|l| lanes[l].x0[i])));
     for l in 0..W {
         recorders[l].record(&systems[l], 0.0, &lane_state(&x, l), &mut cursors[l]);
@@ -214,7 +230,7 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
     for step_index in 0..steps {
         if step_index % CHECK_EVERY == 0 {
             crate::interrupt::check()?;
-            check_lanes::<W, N, E>(
+            check_lanes::<W, AVX, N, E>(
                 &c,
                 &lanes,
                 &mut x,
@@ -229,7 +245,7 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
         let uh = inputs.at(tm);
         // The step's own segment gives the input at its end (as rk4.rs: seek t1 after tm).
         let u1 = inputs.at(t1);
-        step::<W, N, E>(&c, &mut x, [&u0, &uh, &u1], dt, &mut work);
+        step::<W, AVX, N, E>(&c, &mut x, [&u0, &uh, &u1], dt, &mut work);
         u0 = u1;
         if let Some(a) = accumulator {
             for l in 0..W {
@@ -249,7 +265,7 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
             }
         }
     }
-    check_lanes::<W, N, E>(&c, &lanes, &mut x, &mut checkpoint, steps, dt, &mut failed);
+    check_lanes::<W, AVX, N, E>(&c, &lanes, &mut x, &mut checkpoint, steps, dt, &mut failed);
     let mut failed_lanes = failed.into_iter();
     Ok(recorders.map(|recorder| {
         let mut traj = recorder.traj;
@@ -273,11 +289,11 @@ fn run<const W: usize, const N: usize, E: Equations<W, N> + Equations<1, N>>(
 /// checkpoint to find the first failing step (its error), and is then parked at its
 /// equilibrium so that its arithmetic stays tame while the others go on. The checkpoint
 /// moves to `now`.
-fn check_lanes<const W: usize, const N: usize, E: Equations<1, N>>(
-    c: &Constants<W>,
+fn check_lanes<const W: usize, const AVX: bool, const N: usize, E: Equations<1, false, N>>(
+    c: &Constants<W, AVX>,
     lanes: &[Lane<'_>; W],
-    x: &mut [Lanes<W>; N],
-    checkpoint: &mut (usize, [Lanes<W>; N]),
+    x: &mut [Lanes<W, AVX>; N],
+    checkpoint: &mut (usize, [Lanes<W, AVX>; N]),
     now: usize,
     dt: f64,
     failed: &mut [Option<KdsError>; W],
@@ -299,7 +315,7 @@ fn check_lanes<const W: usize, const N: usize, E: Equations<1, N>>(
 
 /// Step one lane alone from `x` at step `from` to `to`, checking every step, and return the
 /// error of the first step whose state fails the check.
-fn replay<const N: usize, E: Equations<1, N>>(
+fn replay<const N: usize, E: Equations<1, false, N>>(
     lane: &Lane<'_>,
     x: [f64; N],
     from: usize,
@@ -318,7 +334,7 @@ fn replay<const N: usize, E: Equations<1, N>>(
         let (tm, t1) = (t + 0.5 * dt, (step_index + 1) as f64 * dt);
         let uh = inputs_at(&mut cursor, tm);
         let u1 = inputs_at(&mut cursor, t1);
-        step::<1, N, E>(&c, &mut xl, [&u0, &uh, &u1], dt, &mut work);
+        step::<1, false, N, E>(&c, &mut xl, [&u0, &uh, &u1], dt, &mut work);
         u0 = u1;
         if !c.healthy(model.suspension, &xl)[0] {
             let state = lane_state(&xl, 0);
@@ -463,8 +479,9 @@ fn run_group(
     out
 }
 
-/// [`rk4_lockstep`] on [`LANES`] runs, compiled for AVX2 where the processor has it (the
-/// lanes' arithmetic is the same IEEE operations either way: no fused multiply–add).
+/// [`rk4_lockstep`] on [`LANES`] runs: compiled for AVX2 with the lanes' explicit AVX
+/// arithmetic where the processor has it, else portable (the same IEEE operations either way,
+/// no fused multiply–add: the results do not depend on which).
 fn rk4_batch(
     lanes: [Lane<'_>; LANES],
     span: &Span,
@@ -477,9 +494,11 @@ fn rk4_batch(
             return unsafe { rk4_batch_avx2(lanes, span, dt) };
         }
     }
-    rk4_lockstep::<LANES>(lanes, span, dt)
+    rk4_lockstep::<LANES, false>(lanes, span, dt)
 }
 
+/// The only place `Lanes<_, true>` is computed with (the contract in [`crate::lanes`]): reached
+/// from [`rk4_batch`] after its AVX2 check.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn rk4_batch_avx2(
@@ -487,5 +506,5 @@ unsafe fn rk4_batch_avx2(
     span: &Span,
     dt: f64,
 ) -> Result<[Result<Trajectory>; LANES]> {
-    rk4_lockstep::<LANES>(lanes, span, dt)
+    rk4_lockstep::<LANES, true>(lanes, span, dt)
 }

@@ -410,7 +410,7 @@ pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result
     }
     if is_lockstep(opts) {
         let (dt, limit) = checked_rk4_step(model, opts)?;
-        let [result] = rk4_lockstep::<1>(
+        let [result] = rk4_lockstep::<1, false>(
             [Lane {
                 model,
                 input,

@@ -1,6 +1,6 @@
 //! Tests of `integrate` (the entry point, the lockstep loop and its batches).
 
-use super::lockstep::{lockstep_groups, LANES};
+use super::lockstep::{lockstep_groups, rk4_lockstep, Lane, LANES};
 use super::*;
 use crate::model::{BETA as BETA_A, N_INPUTS};
 use crate::params::{Params, Suspension};
@@ -220,6 +220,38 @@ fn lockstep_batches_are_bit_identical_to_the_runs_alone() {
             let alone = simulate(model, input, opts).unwrap();
             assert_eq!(together.as_ref().unwrap(), &alone);
         }
+    }
+}
+
+#[test]
+fn the_portable_lanes_give_the_bits_of_the_avx_ones() {
+    // A processor without AVX2 steps its batches on the portable lanes (`rk4_batch`'s
+    // fallback): the same results as the explicit AVX lanes this machine's batches take.
+    let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.3, 1e-3);
+    o.dt = Some(1e-4);
+    let models: Vec<Model> = (0..LANES)
+        .map(|k| design(25e5 + 2e5 * k as f64, 15e3 + 2e3 * k as f64))
+        .collect();
+    let inputs: Vec<InputSignal> = (0..LANES)
+        .map(|k| excitation(0.3, 1.0 + 0.2 * k as f64))
+        .collect();
+    let prepared: Vec<(Vec<f64>, Span)> = (0..LANES)
+        .map(|k| prepare(&models[k], &inputs[k], &o).unwrap())
+        .collect();
+    let lanes = std::array::from_fn(|k| Lane {
+        model: &models[k],
+        input: &inputs[k],
+        x0: prepared[k].0.as_slice(),
+    });
+    let portable = rk4_lockstep::<LANES, false>(lanes, &prepared[0].1, 1e-4).unwrap();
+    let jobs: Vec<_> = (0..LANES)
+        .map(|k| (models[k].clone(), inputs[k].clone(), o.clone()))
+        .collect();
+    let batch = simulate_many(&jobs, Some(1)).unwrap();
+    for (portable, batch) in portable.iter().zip(&batch) {
+        let (portable, batch) = (portable.as_ref().unwrap(), batch.as_ref().unwrap());
+        assert_eq!(portable.t, batch.t);
+        assert_eq!(portable.states, batch.states);
     }
 }
 

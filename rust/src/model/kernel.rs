@@ -14,35 +14,35 @@ pub const N_KDS: usize = 32;
 
 /// The constants one lane of the RHS reads, `W` runs' worth, laid out lane-innermost.
 #[derive(Clone, Debug)]
-pub(crate) struct Constants<const W: usize> {
-    station_x: [Lanes<W>; 4],
-    station_y: [Lanes<W>; 4],
-    spring_rate: [Lanes<W>; 4],
-    damping: [Lanes<W>; 4],
-    tyre_rate: Lanes<W>,
-    inverse_mass: [Lanes<W>; 11],
+pub(crate) struct Constants<const W: usize, const AVX: bool = false> {
+    station_x: [Lanes<W, AVX>; 4],
+    station_y: [Lanes<W, AVX>; 4],
+    spring_rate: [Lanes<W, AVX>; 4],
+    damping: [Lanes<W, AVX>; 4],
+    tyre_rate: Lanes<W, AVX>,
+    inverse_mass: [Lanes<W, AVX>; 11],
     /// VCS: bar wheel rates per axle.
-    bar_rate: [Lanes<W>; 2],
+    bar_rate: [Lanes<W, AVX>; 2],
     /// VKDS.
-    half_bar_stiffness: [Lanes<W>; 4],
-    inv_l_1: Lanes<W>,
-    l_2: Lanes<W>,
-    area_top: Lanes<W>,
-    area_bottom: Lanes<W>,
-    mean_pressure: Lanes<W>,
-    inv_mean_pressure: Lanes<W>,
-    bulk_modulus: Lanes<W>,
-    chamber_volume: Lanes<W>,
-    leak_conductance: Lanes<W>,
-    resistance: Lanes<W>,
-    quadratic_loss: Lanes<W>,
-    inv_inertance: Lanes<W>,
-    gas_scale: Lanes<W>,
+    half_bar_stiffness: [Lanes<W, AVX>; 4],
+    inv_l_1: Lanes<W, AVX>,
+    l_2: Lanes<W, AVX>,
+    area_top: Lanes<W, AVX>,
+    area_bottom: Lanes<W, AVX>,
+    mean_pressure: Lanes<W, AVX>,
+    inv_mean_pressure: Lanes<W, AVX>,
+    bulk_modulus: Lanes<W, AVX>,
+    chamber_volume: Lanes<W, AVX>,
+    leak_conductance: Lanes<W, AVX>,
+    resistance: Lanes<W, AVX>,
+    quadratic_loss: Lanes<W, AVX>,
+    inv_inertance: Lanes<W, AVX>,
+    gas_scale: Lanes<W, AVX>,
     /// (P_a/P_0)^(1/n) of each lane's gas law.
-    gas_power: PowerLanes<W>,
+    gas_power: PowerLanes<W, AVX>,
 }
 
-impl<const W: usize> Constants<W> {
+impl<const W: usize, const AVX: bool> Constants<W, AVX> {
     /// The constants of `models` (W of them, all of one suspension).
     pub fn new(models: [&Model; W]) -> Self {
         let lane = |f: &dyn Fn(&Model) -> f64| Lanes(std::array::from_fn(|l| f(models[l])));
@@ -83,7 +83,7 @@ impl<const W: usize> Constants<W> {
 
     /// Suspension compressions δ_i = z_i − z_bi of coordinates (or, given rates, their rates).
     #[inline(always)]
-    fn compressions(&self, q: &[Lanes<W>]) -> [Lanes<W>; 4] {
+    fn compressions(&self, q: &[Lanes<W, AVX>]) -> [Lanes<W, AVX>; 4] {
         let mut delta = [Lanes::ZERO; 4];
         for i in 0..4 {
             delta[i] = q[WHEEL + i] - (q[0] + self.station_x[i] * q[1] + self.station_y[i] * q[2]);
@@ -94,7 +94,11 @@ impl<const W: usize> Constants<W> {
     /// Spring and damper forces k δ + c δ̇ at the stations, compression positive: what the
     /// suspension pushes the body up with.
     #[inline(always)]
-    fn station_forces(&self, delta: &[Lanes<W>; 4], delta_rate: &[Lanes<W>; 4]) -> [Lanes<W>; 4] {
+    fn station_forces(
+        &self,
+        delta: &[Lanes<W, AVX>; 4],
+        delta_rate: &[Lanes<W, AVX>; 4],
+    ) -> [Lanes<W, AVX>; 4] {
         let mut station = [Lanes::ZERO; 4];
         for i in 0..4 {
             station[i] = self.spring_rate[i] * delta[i] + self.damping[i] * delta_rate[i];
@@ -107,11 +111,11 @@ impl<const W: usize> Constants<W> {
     #[inline(always)]
     fn accelerations<const NQ: usize>(
         &self,
-        q: &[Lanes<W>],
-        u: &[Lanes<W>; N_INPUTS],
-        station: &[Lanes<W>; 4],
-        force: &mut [Lanes<W>; NQ],
-        acceleration: &mut [Lanes<W>],
+        q: &[Lanes<W, AVX>],
+        u: &[Lanes<W, AVX>; N_INPUTS],
+        station: &[Lanes<W, AVX>; 4],
+        force: &mut [Lanes<W, AVX>; NQ],
+        acceleration: &mut [Lanes<W, AVX>],
     ) {
         for i in 0..4 {
             force[0] += station[i];
@@ -129,9 +133,9 @@ impl<const W: usize> Constants<W> {
     #[inline(always)]
     pub fn rhs_vcs(
         &self,
-        x: &[Lanes<W>; N_VCS],
-        u: &[Lanes<W>; N_INPUTS],
-        dx: &mut [Lanes<W>; N_VCS],
+        x: &[Lanes<W, AVX>; N_VCS],
+        u: &[Lanes<W, AVX>; N_INPUTS],
+        dx: &mut [Lanes<W, AVX>; N_VCS],
     ) {
         let (q, v) = x.split_at(7);
         // Element by element: `copy_from_slice` of a few values becomes a memcpy call.
@@ -156,9 +160,9 @@ impl<const W: usize> Constants<W> {
     #[inline(always)]
     pub fn rhs_kds(
         &self,
-        x: &[Lanes<W>; N_KDS],
-        u: &[Lanes<W>; N_INPUTS],
-        dx: &mut [Lanes<W>; N_KDS],
+        x: &[Lanes<W, AVX>; N_KDS],
+        u: &[Lanes<W, AVX>; N_INPUTS],
+        dx: &mut [Lanes<W, AVX>; N_KDS],
     ) {
         const NQ: usize = 11;
         let (q, rest) = x.split_at(NQ);
@@ -200,11 +204,11 @@ impl<const W: usize> Constants<W> {
     fn cylinder(
         &self,
         axle: usize,
-        q: &[Lanes<W>],
-        v: &[Lanes<W>],
-        hs: &[Lanes<W>],
-        force: &mut [Lanes<W>; 11],
-        dh: &mut [Lanes<W>],
+        q: &[Lanes<W, AVX>],
+        v: &[Lanes<W, AVX>],
+        hs: &[Lanes<W, AVX>],
+        force: &mut [Lanes<W, AVX>; 11],
+        dh: &mut [Lanes<W, AVX>],
     ) {
         let (bl, br) = (BETA + 2 * axle, BETA + 2 * axle + 1);
         let stroke = self.l_2 * (q[bl] - q[br]);
@@ -227,7 +231,7 @@ impl<const W: usize> Constants<W> {
     /// The pressure rate of accumulator `acc`: circuit 1 (acc 0) collects the top chambers
     /// ft, rt, circuit 2 the bottom ones.
     #[inline(always)]
-    fn accumulator(&self, acc: usize, hs: &[Lanes<W>], dh: &mut [Lanes<W>]) {
+    fn accumulator(&self, acc: usize, hs: &[Lanes<W, AVX>], dh: &mut [Lanes<W, AVX>]) {
         let p_a = hs[P_A1 + acc];
         let inflow = hs[Q_FT + acc] + hs[Q_FT + 2 + acc];
         // n P_a / V_g with V_g = V_g0 (P_0/P_a)^(1/n).
@@ -238,7 +242,11 @@ impl<const W: usize> Constants<W> {
     /// The state each lane's model can be evaluated at (finite, chambers not emptied,
     /// pressures positive): one flag per lane.
     #[inline(always)]
-    pub fn healthy<const N: usize>(&self, suspension: Suspension, x: &[Lanes<W>; N]) -> [bool; W] {
+    pub fn healthy<const N: usize>(
+        &self,
+        suspension: Suspension,
+        x: &[Lanes<W, AVX>; N],
+    ) -> [bool; W] {
         std::array::from_fn(|l| self.lane_healthy(suspension, l, N, |i| x[i].0[l]))
     }
 
