@@ -10,9 +10,9 @@
 //! operation — which it did in the extension module but not in the benchmark binary, for the
 //! same source (the batch ran at half speed from Python). The explicit form fixes the packing
 //! wherever the loop is compiled. Its contract: a `Lanes<_, true>` is only ever computed with in
-//! code reached after `is_x86_feature_detected!("avx2")` (the batch entry,
-//! `integrate::lockstep`); debug builds assert it. Other widths, and other architectures, use
-//! the portable arithmetic whatever the flag says.
+//! code reached after `is_x86_feature_detected!("avx2")` (`integrate::lockstep::rk4_avx2`, the
+//! hot loop's AVX2 build, alone or batched); debug builds assert it. Other widths, and other
+//! architectures, use the portable arithmetic whatever the flag says.
 //!
 //! The transcendentals the hot loop needs are here too, in plain arithmetic and bit operations
 //! (no libm call), so that they vectorize and give every lane the same bits: [`Power`], the gas

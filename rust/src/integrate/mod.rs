@@ -35,7 +35,7 @@ use dopri::{dopri_run, Control};
 use exact::exact_run;
 use exponential::{exponential_adaptive_run, exponential_run};
 pub use lockstep::simulate_many;
-use lockstep::{rk4_lockstep, Lane};
+use lockstep::Lane;
 use rk4::rk4_run;
 use system::{Linear, Nonlinear, System, BUF};
 
@@ -410,7 +410,7 @@ pub fn simulate(model: &Model, input: &InputSignal, opts: &SimOptions) -> Result
     }
     if is_lockstep(opts) {
         let (dt, limit) = checked_rk4_step(model, opts)?;
-        let [result] = rk4_lockstep::<1, false>(
+        let [result] = lockstep::rk4_dispatched(
             [Lane {
                 model,
                 input,

@@ -225,8 +225,9 @@ fn lockstep_batches_are_bit_identical_to_the_runs_alone() {
 
 #[test]
 fn the_portable_lanes_give_the_bits_of_the_avx_ones() {
-    // A processor without AVX2 steps its batches on the portable lanes (`rk4_batch`'s
-    // fallback): the same results as the explicit AVX lanes this machine's batches take.
+    // A processor without AVX2 steps on the portable lanes, compiled for the baseline
+    // (`rk4_dispatched`'s fallback): the same results as the AVX2 build and the explicit AVX
+    // lanes this machine takes, for batches and for a run alone.
     let mut o = SimOptions::new(Method::Rk4, Dynamics::Nonlinear, 0.3, 1e-3);
     o.dt = Some(1e-4);
     let models: Vec<Model> = (0..LANES)
@@ -253,6 +254,14 @@ fn the_portable_lanes_give_the_bits_of_the_avx_ones() {
         assert_eq!(portable.t, batch.t);
         assert_eq!(portable.states, batch.states);
     }
+    let lane = Lane {
+        model: &models[1],
+        input: &inputs[1],
+        x0: prepared[1].0.as_slice(),
+    };
+    let [portable_alone] = rk4_lockstep::<1, false>([lane], &prepared[1].1, 1e-4).unwrap();
+    let alone = simulate(&models[1], &inputs[1], &o).unwrap();
+    assert_eq!(portable_alone.unwrap().states, alone.states);
 }
 
 #[test]
