@@ -11,8 +11,9 @@
 //! same source (the batch ran at half speed from Python). The explicit form fixes the packing
 //! wherever the loop is compiled. Its contract: a `Lanes<_, true>` is only ever computed with in
 //! code reached after `is_x86_feature_detected!("avx2")` (`integrate::lockstep::rk4_avx2`, the
-//! hot loop's AVX2 build, alone or batched); debug builds assert it. Other widths, and other
-//! architectures, use the portable arithmetic whatever the flag says.
+//! hot loop's AVX2 build, alone or batched); debug builds assert it, and the module is private
+//! to the crate so that nothing outside can break it. Other widths, and other architectures,
+//! use the portable arithmetic whatever the flag says.
 //!
 //! The transcendentals the hot loop needs are here too, in plain arithmetic and bit operations
 //! (no libm call), so that they vectorize and give every lane the same bits: [`Power`], the gas
@@ -40,6 +41,7 @@ impl<const W: usize, const AVX: bool> Default for Lanes<W, AVX> {
 
 impl<const W: usize, const AVX: bool> Lanes<W, AVX> {
     /// Whether this width and flag take the explicit AVX arithmetic.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
     const EXPLICIT_AVX: bool = AVX && W == 4 && cfg!(target_arch = "x86_64");
 
     pub const ZERO: Self = Lanes([0.0; W]);
@@ -93,16 +95,19 @@ mod avx {
 
     #[inline(always)]
     fn load<const W: usize, const AVX: bool>(a: &Lanes<W, AVX>) -> __m256d {
-        debug_assert!(W == 4 && std::arch::is_x86_feature_detected!("avx"));
-        // SAFETY: W == 4 (the callers' `EXPLICIT_AVX`): four f64 are read; AVX is present
-        // (the module's contract).
+        // Folded away for the one width that gets here (`EXPLICIT_AVX`).
+        assert!(W == 4, "AVX lanes are four wide");
+        debug_assert!(std::arch::is_x86_feature_detected!("avx"));
+        // SAFETY: four f64 are read (W == 4, asserted); AVX is present (the module's
+        // contract).
         unsafe { _mm256_loadu_pd(a.0.as_ptr()) }
     }
 
     #[inline(always)]
     fn store<const W: usize, const AVX: bool>(v: __m256d) -> Lanes<W, AVX> {
+        assert!(W == 4, "AVX lanes are four wide");
         let mut out = Lanes::ZERO;
-        // SAFETY: as in `load`: four f64 are written.
+        // SAFETY: four f64 are written (W == 4, asserted); AVX as in `load`.
         unsafe { _mm256_storeu_pd(out.0.as_mut_ptr(), v) };
         out
     }

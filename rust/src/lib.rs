@@ -4,7 +4,7 @@
 pub mod error;
 pub mod integrate;
 pub mod interrupt;
-pub mod lanes;
+pub(crate) mod lanes;
 pub mod limits;
 pub mod linear;
 pub mod modal;
