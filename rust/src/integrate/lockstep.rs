@@ -12,7 +12,9 @@
 //! - the precharge watch is two comparisons per lane and step.
 //!
 //! Every lane runs the same IEEE operations as the run alone, so a run in a batch is
-//! bit-identical to the run by itself.
+//! bit-identical to the run by itself. The loop is compiled twice, for the baseline and for
+//! AVX2 (with the explicit AVX lanes of [`crate::lanes`] for batches), and
+//! [`rk4_dispatched`] runs the one the processor can: the same bits either way.
 
 use super::recorder::Recorder;
 use super::system::Nonlinear;
