@@ -205,7 +205,7 @@ impl Cursor<'_> {
 /// The signals of `W` lockstep runs that share their sample times, interleaved lane-innermost:
 /// one segment search for all lanes and the interpolation on whole lanes. Each lane gets the
 /// bits its own [`Cursor::value`] would give (the same operations in the same order).
-pub struct SharedSignals<'a, const W: usize, const AVX: bool = false> {
+pub(crate) struct SharedSignals<'a, const W: usize, const AVX: bool = false> {
     /// Over the first signal: its times are every lane's.
     cursor: Cursor<'a>,
     values: Vec<[Lanes<W, AVX>; N_INPUTS]>,
