@@ -5,7 +5,6 @@ use super::stability::StabilityLimit;
 use super::system::{Linear, System};
 use super::Dynamics;
 use crate::error::Result;
-use crate::model::kernel::Constants;
 use crate::model::{Channels, Model, N_INPUTS};
 
 /// Something worth knowing about a run that did not stop it.
@@ -230,9 +229,9 @@ pub fn derivatives_of(
         .zip(out.chunks_exact_mut(n));
     match dynamics {
         Dynamics::Nonlinear => {
-            let kernel = Constants::new([model]);
+            let rhs = model.evaluator();
             for ((x, u), dx) in rows {
-                kernel.rhs_slices(model.suspension, x, u, dx);
+                rhs.rhs(x, u, dx);
             }
         }
         Dynamics::Linear => {
